@@ -1,0 +1,96 @@
+cmake_minimum_required(VERSION 3.16)
+project(whereami CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+set(WHEREAMI_WARNINGS -Wall -Wextra)
+
+# ---------------------------------------------------------------------------
+# ROS-free core: sees only its own headers and plain libraries, never catkin's include dirs.
+# ---------------------------------------------------------------------------
+find_package(yaml-cpp REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+
+add_library(whereami_core STATIC
+  src/map/occupancy_grid.cpp
+  src/map/map_loader.cpp
+)
+target_include_directories(whereami_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_include_directories(whereami_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(whereami_core PUBLIC yaml-cpp ${OpenCV_LIBS})
+target_compile_options(whereami_core PRIVATE ${WHEREAMI_WARNINGS})
+set_target_properties(whereami_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# ---------------------------------------------------------------------------
+# ROS 1 side: conversions and thin nodes.
+# ---------------------------------------------------------------------------
+find_package(catkin REQUIRED COMPONENTS
+  roscpp
+  std_msgs
+  nav_msgs
+  geometry_msgs
+  sensor_msgs
+  std_srvs
+  rosgraph_msgs
+  tf2
+  tf2_ros
+  tf2_geometry_msgs
+)
+catkin_package()
+
+add_library(whereami_ros STATIC src/ros/conversions.cpp)
+set_target_properties(whereami_ros PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_include_directories(whereami_ros PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_include_directories(whereami_ros SYSTEM PUBLIC ${catkin_INCLUDE_DIRS})
+target_link_libraries(whereami_ros PUBLIC whereami_core ${catkin_LIBRARIES})
+target_compile_options(whereami_ros PRIVATE ${WHEREAMI_WARNINGS})
+
+function(whereami_node name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} whereami_ros)
+  target_compile_options(${name} PRIVATE ${WHEREAMI_WARNINGS})
+  install(TARGETS ${name} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+endfunction()
+
+whereami_node(map_server src/nodes/map_server_node.cpp)
+
+install(DIRECTORY maps config launch worlds urdf
+  DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}
+  OPTIONAL)
+catkin_install_python(PROGRAMS
+  scripts/generate_maps.py
+  scripts/map_snapshot.py
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+# ---------------------------------------------------------------------------
+# Tests: gtest unit tests of the core (no roscore), rostests of the nodes.
+# ---------------------------------------------------------------------------
+if(CATKIN_ENABLE_TESTING)
+  catkin_add_gtest(test_map_loader
+    test/unit/map/test_map_loader.cpp
+    test/unit/map/test_occupancy_grid.cpp)
+  target_link_libraries(test_map_loader whereami_core gtest_main)
+  target_compile_definitions(test_map_loader PRIVATE WHEREAMI_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  target_compile_options(test_map_loader PRIVATE ${WHEREAMI_WARNINGS})
+
+  catkin_add_gtest(test_conversions test/unit/ros/test_conversions.cpp)
+  target_link_libraries(test_conversions whereami_ros gtest_main)
+
+  find_package(rostest REQUIRED)
+  add_rostest(test/ros/map_server.test)
+
+  catkin_add_nosetests(test/lint)
+endif()

@@ -1,0 +1,37 @@
+<?xml version="1.0"?>
+<package format="3">
+  <name>whereami</name>
+  <version>0.1.0</version>
+  <description>
+    whereami: a ROS 1 localisation and navigation stack in C++ - a Bullet world simulator,
+    an adaptive MCL, an EKF, costmaps and planners, and an experiment runner that reproduces
+    and extends the "Where Am I" localisation study. Drop-in compatible with map_server, amcl
+    and move_base interfaces.
+  </description>
+  <maintainer email="maintainers@whereami-robotics.org">whereami maintainers</maintainer>
+  <license>BSD-3-Clause</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+
+  <!-- ROS 1 -->
+  <depend>roscpp</depend>
+  <depend>std_msgs</depend>
+  <depend>nav_msgs</depend>
+  <depend>geometry_msgs</depend>
+  <depend>sensor_msgs</depend>
+  <depend>std_srvs</depend>
+  <depend>rosgraph_msgs</depend>
+  <depend>tf2</depend>
+  <depend>tf2_ros</depend>
+  <depend>tf2_geometry_msgs</depend>
+
+  <!-- ROS-free core -->
+  <depend>yaml-cpp</depend>
+  <depend>libopencv-dev</depend>
+
+  <exec_depend>rospy</exec_depend>
+  <exec_depend>roslaunch</exec_depend>
+
+  <test_depend>rostest</test_depend>
+  <test_depend>gtest</test_depend>
+</package>

@@ -1,0 +1,53 @@
+#include "whereami/ros/conversions.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace whereami::ros_conv {
+
+geometry_msgs::Pose toPoseMsg(const geometry::Pose2& pose) {
+  geometry_msgs::Pose msg;
+  msg.position.x = pose.x;
+  msg.position.y = pose.y;
+  msg.position.z = 0.0;
+  msg.orientation.x = 0.0;
+  msg.orientation.y = 0.0;
+  msg.orientation.z = std::sin(pose.yaw / 2.0);
+  msg.orientation.w = std::cos(pose.yaw / 2.0);
+  return msg;
+}
+
+geometry::Pose2 fromPoseMsg(const geometry_msgs::Pose& pose) {
+  const auto& q = pose.orientation;
+  const double yaw = std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
+  return {pose.position.x, pose.position.y, yaw};
+}
+
+nav_msgs::OccupancyGrid toOccupancyGridMsg(const map::OccupancyGrid& grid,
+                                           const std::string& frame_id, const ros::Time& stamp) {
+  nav_msgs::OccupancyGrid msg;
+  msg.header.frame_id = frame_id;
+  msg.header.stamp = stamp;
+  msg.info.map_load_time = stamp;
+  msg.info.resolution = static_cast<float>(grid.resolution());
+  msg.info.width = static_cast<uint32_t>(grid.width());
+  msg.info.height = static_cast<uint32_t>(grid.height());
+  msg.info.origin = toPoseMsg(grid.origin());
+  msg.data = grid.data();
+  return msg;
+}
+
+map::OccupancyGrid fromOccupancyGridMsg(const nav_msgs::OccupancyGrid& msg) {
+  map::OccupancyGrid grid(static_cast<int>(msg.info.width), static_cast<int>(msg.info.height),
+                          msg.info.resolution, fromPoseMsg(msg.info.origin));
+  if (msg.data.size() != grid.data().size()) {
+    throw std::invalid_argument("OccupancyGrid message: data has " +
+                                std::to_string(msg.data.size()) + " cells, info says " +
+                                std::to_string(grid.data().size()));
+  }
+  grid.data() = msg.data;
+  return grid;
+}
+
+}  // namespace whereami::ros_conv

@@ -1,0 +1,42 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "whereami/ros/conversions.hpp"
+
+using whereami::geometry::Pose2;
+using whereami::map::OccupancyGrid;
+namespace conv = whereami::ros_conv;
+
+TEST(Conversions, PoseRoundTrip) {
+  for (double yaw : {0.0, 0.7, -2.9, M_PI}) {
+    const Pose2 back = conv::fromPoseMsg(conv::toPoseMsg(Pose2{1.5, -0.25, yaw}));
+    EXPECT_DOUBLE_EQ(back.x, 1.5);
+    EXPECT_DOUBLE_EQ(back.y, -0.25);
+    EXPECT_NEAR(std::remainder(back.yaw - yaw, 2 * M_PI), 0.0, 1e-12);
+  }
+}
+
+TEST(Conversions, OccupancyGridRoundTrip) {
+  OccupancyGrid g(3, 2, 0.05, Pose2{-1.0, 2.0, 0.0}, OccupancyGrid::kFree);
+  g.at(2, 1) = OccupancyGrid::kOccupied;
+  g.at(0, 1) = OccupancyGrid::kUnknown;
+  const auto msg = conv::toOccupancyGridMsg(g, "map", ros::Time(12, 5));
+  EXPECT_EQ(msg.header.frame_id, "map");
+  EXPECT_EQ(msg.info.width, 3u);
+  EXPECT_EQ(msg.info.height, 2u);
+  EXPECT_FLOAT_EQ(msg.info.resolution, 0.05f);
+  EXPECT_EQ(msg.data[5], 100);
+  EXPECT_EQ(msg.data[3], -1);
+  const OccupancyGrid back = conv::fromOccupancyGridMsg(msg);
+  EXPECT_EQ(back.data(), g.data());
+  EXPECT_DOUBLE_EQ(back.origin().x, -1.0);
+}
+
+TEST(Conversions, MismatchedGridMessageIsRejected) {
+  nav_msgs::OccupancyGrid msg;
+  msg.info.width = 3;
+  msg.info.height = 3;
+  msg.data.assign(4, 0);
+  EXPECT_THROW(conv::fromOccupancyGridMsg(msg), std::invalid_argument);
+}
