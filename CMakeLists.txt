@@ -21,15 +21,29 @@ set(WHEREAMI_WARNINGS -Wall -Wextra)
 # ---------------------------------------------------------------------------
 find_package(yaml-cpp REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(PkgConfig REQUIRED)
+# Bullet's double-precision build: positions of a few tens of metres integrated over hours of
+# simulated time keep sub-millimetre accuracy.
+pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
+pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
 
 add_library(whereami_core STATIC
   src/map/occupancy_grid.cpp
   src/map/map_loader.cpp
+  src/sim/robot_model.cpp
+  src/sim/world.cpp
+  src/sim/physics.cpp
+  src/sim/diff_drive.cpp
+  src/sim/laser.cpp
+  src/sim/simulator.cpp
 )
 target_include_directories(whereami_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_include_directories(whereami_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(whereami_core PUBLIC yaml-cpp ${OpenCV_LIBS})
+target_link_libraries(whereami_core
+  PUBLIC yaml-cpp ${OpenCV_LIBS} Eigen3::Eigen
+  PRIVATE PkgConfig::BULLET PkgConfig::URDFDOM)
 target_compile_options(whereami_core PRIVATE ${WHEREAMI_WARNINGS})
 set_target_properties(whereami_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
@@ -85,6 +99,16 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_map_loader whereami_core gtest_main)
   target_compile_definitions(test_map_loader PRIVATE WHEREAMI_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   target_compile_options(test_map_loader PRIVATE ${WHEREAMI_WARNINGS})
+
+  catkin_add_gtest(test_sim
+    test/unit/sim/test_robot_model.cpp
+    test/unit/sim/test_world.cpp
+    test/unit/sim/test_physics.cpp
+    test/unit/sim/test_diff_drive.cpp
+    test/unit/sim/test_simulator.cpp)
+  target_link_libraries(test_sim whereami_core gtest_main)
+  target_compile_definitions(test_sim PRIVATE WHEREAMI_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  target_compile_options(test_sim PRIVATE ${WHEREAMI_WARNINGS})
 
   catkin_add_gtest(test_conversions test/unit/ros/test_conversions.cpp)
   target_link_libraries(test_conversions whereami_ros gtest_main)

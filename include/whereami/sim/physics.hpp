@@ -1,0 +1,58 @@
+// Bullet rigid-body physics for one differential-drive robot among static solids.
+// The robot is a planar rigid body (x, y, yaw free; z, roll, pitch locked) whose velocity is
+// set every step from its wheels (no-slip rolling) and then corrected by Bullet's contact
+// solver, so it cannot pass through a wall. Static solids are the scene's walls and extras.
+// Built on Bullet's double-precision libraries (BT_USE_DOUBLE_PRECISION).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <memory>
+#include <string>
+
+#include "whereami/geometry/pose2.hpp"
+#include "whereami/sim/robot_model.hpp"
+#include "whereami/sim/scene.hpp"
+
+namespace whereami::sim {
+
+struct PhysicsParams {
+  double collision_margin = 0.002;  ///< m, Bullet's shape margin
+  double contact_distance = 0.002;  ///< m, a contact closer than this counts as touching
+  double wall_friction = 0.8;       ///< friction coefficient robot-obstacle contacts
+};
+
+class Physics {
+ public:
+  Physics(const Scene& scene, const RobotModel& robot, const PhysicsParams& params = {});
+  ~Physics();
+  Physics(const Physics&) = delete;
+  Physics& operator=(const Physics&) = delete;
+
+  /// Place the robot (its base frame) at `base_in_map`, at rest.
+  void setPose(const geometry::Pose2& base_in_map);
+  geometry::Pose2 pose() const;
+  /// Velocity of the base frame's origin in the map frame (x, y) and yaw rate, after the last step.
+  Eigen::Vector3d velocity() const;
+
+  /// Advance `dt` seconds with the wheels rolling at body speed `v` (m/s, at the axle centre)
+  /// and yaw rate `w` (rad/s); contacts are resolved by Bullet.
+  void step(double v, double w, double dt);
+
+  /// Distance along the segment from `from` to `to` to the first static solid hit, as a
+  /// fraction in [0, 1]; a value > 1 when nothing is hit. The robot itself is never hit.
+  double rayCast(const Eigen::Vector3d& from, const Eigen::Vector3d& to) const;
+
+  /// Whether the robot touched a static solid in the last step, and which (its name).
+  bool inContact() const { return in_contact_; }
+  const std::string& contactWith() const { return contact_with_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  Eigen::Vector2d axle_in_base_;
+  PhysicsParams params_;
+  bool in_contact_ = false;
+  std::string contact_with_;
+};
+
+}  // namespace whereami::sim

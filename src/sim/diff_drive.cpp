@@ -1,0 +1,59 @@
+#include "whereami/sim/diff_drive.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace whereami::sim {
+
+bool DiffDrive::setCommand(double v, double w) {
+  if (!std::isfinite(v) || !std::isfinite(w)) return false;
+  const double r = p_.wheel_radius, half = p_.wheel_separation / 2.0;
+  double left = (v - w * half) / r, right = (v + w * half) / r;
+  const double peak = std::max(std::abs(left), std::abs(right));
+  clamped_ = peak > p_.max_wheel_speed;
+  if (clamped_) {
+    left *= p_.max_wheel_speed / peak;
+    right *= p_.max_wheel_speed / peak;
+  }
+  target_left_ = left;
+  target_right_ = right;
+  return true;
+}
+
+void DiffDrive::step(double dt) {
+  const double max_change = p_.max_wheel_accel * dt;
+  left_ += std::clamp(target_left_ - left_, -max_change, max_change);
+  right_ += std::clamp(target_right_ - right_, -max_change, max_change);
+}
+
+geometry::Pose2 integrateMidpoint(const geometry::Pose2& pose, double ds, double dtheta) {
+  const double mid = pose.yaw + 0.5 * dtheta;
+  return {pose.x + ds * std::cos(mid), pose.y + ds * std::sin(mid),
+          geometry::normalizeAngle(pose.yaw + dtheta)};
+}
+
+void WheelOdometry::update(double dphi_left, double dphi_right, double dt,
+                           std::mt19937_64& rng) {
+  if (errors_.slip_stddev > 0.0) {
+    std::normal_distribution<double> n(0.0, 1.0);
+    dphi_left += errors_.slip_stddev * std::sqrt(std::abs(dphi_left)) * n(rng);
+    dphi_right += errors_.slip_stddev * std::sqrt(std::abs(dphi_right)) * n(rng);
+  }
+  const double rl = nominal_.wheel_radius * (1.0 + errors_.left_radius_error);
+  const double rr = nominal_.wheel_radius * (1.0 + errors_.right_radius_error);
+  const double sep = nominal_.wheel_separation * (1.0 + errors_.separation_error);
+  const double ds = (rl * dphi_left + rr * dphi_right) / 2.0;
+  const double dtheta = (rr * dphi_right - rl * dphi_left) / sep;
+  pose_ = integrateMidpoint(pose_, ds, dtheta);
+  if (dt > 0.0) {
+    v_ = ds / dt;
+    w_ = dtheta / dt;
+  }
+}
+
+void WheelOdometry::reset(const geometry::Pose2& pose) {
+  pose_ = pose;
+  v_ = w_ = 0.0;
+}
+
+}  // namespace whereami::sim

@@ -1,0 +1,176 @@
+// Bullet world: static solids as separate collision objects, the robot as one compound rigid
+// body with planar motion factors. See physics.hpp for the drive model.
+#include "whereami/sim/physics.hpp"
+
+#include <btBulletDynamicsCommon.h>
+
+#include <cmath>
+#include <vector>
+
+namespace whereami::sim {
+namespace {
+
+constexpr int kStaticGroup = 1 << 1;
+constexpr int kRobotGroup = 1 << 2;
+
+btTransform toBt(const Eigen::Isometry3d& t) {
+  const Eigen::Quaterniond q(t.rotation());
+  return btTransform(btQuaternion(q.x(), q.y(), q.z(), q.w()),
+                     btVector3(t.translation().x(), t.translation().y(), t.translation().z()));
+}
+
+}  // namespace
+
+struct Physics::Impl {
+  btDefaultCollisionConfiguration config;
+  btCollisionDispatcher dispatcher{&config};
+  btDbvtBroadphase broadphase;
+  btSequentialImpulseConstraintSolver solver;
+  btDiscreteDynamicsWorld world{&dispatcher, &broadphase, &solver, &config};
+  std::vector<std::unique_ptr<btCollisionShape>> shapes;
+  std::vector<std::unique_ptr<btCollisionObject>> statics;
+  std::vector<std::string> static_names;
+  std::unique_ptr<btCompoundShape> robot_shape;
+  std::unique_ptr<btDefaultMotionState> robot_state;
+  std::unique_ptr<btRigidBody> robot;
+
+  ~Impl() {
+    if (robot) world.removeRigidBody(robot.get());
+    for (auto& o : statics) world.removeCollisionObject(o.get());
+  }
+};
+
+Physics::Physics(const Scene& scene, const RobotModel& robot, const PhysicsParams& params)
+    : impl_(std::make_unique<Impl>()), axle_in_base_(robot.axle_centre_in_base), params_(params) {
+  auto& w = impl_->world;
+  w.setGravity(btVector3(0, 0, 0));
+  w.getSolverInfo().m_splitImpulse = 1;  // push out of penetration without adding energy
+
+  for (std::size_t i = 0; i < scene.solids.size(); ++i) {
+    const Solid& s = scene.solids[i];
+    std::unique_ptr<btCollisionShape> shape;
+    const btVector3 half(s.size.x() / 2, s.size.y() / 2, s.size.z() / 2);
+    if (s.shape == SolidShape::kBox) {
+      shape = std::make_unique<btBoxShape>(half);
+    } else {
+      shape = std::make_unique<btCylinderShapeZ>(half);
+    }
+    shape->setMargin(params.collision_margin);
+    auto obj = std::make_unique<btCollisionObject>();
+    obj->setCollisionShape(shape.get());
+    obj->setWorldTransform(toBt(s.pose));
+    obj->setFriction(params.wall_friction);
+    obj->setRestitution(0.0);
+    obj->setUserIndex(static_cast<int>(i));
+    w.addCollisionObject(obj.get(), kStaticGroup, kRobotGroup | btBroadphaseProxy::AllFilter);
+    impl_->static_names.push_back(s.name);
+    impl_->shapes.push_back(std::move(shape));
+    impl_->statics.push_back(std::move(obj));
+  }
+
+  impl_->robot_shape = std::make_unique<btCompoundShape>();
+  for (const CollisionPart& part : robot.collision) {
+    std::unique_ptr<btCollisionShape> shape;
+    const btVector3 half(part.size.x() / 2, part.size.y() / 2, part.size.z() / 2);
+    switch (part.type) {
+      case CollisionPart::Type::kBox: shape = std::make_unique<btBoxShape>(half); break;
+      case CollisionPart::Type::kCylinder:
+        shape = std::make_unique<btCylinderShapeZ>(half);
+        break;
+      case CollisionPart::Type::kSphere:
+        shape = std::make_unique<btSphereShape>(part.size.x() / 2);
+        break;
+    }
+    if (part.type != CollisionPart::Type::kSphere) shape->setMargin(params.collision_margin);
+    impl_->robot_shape->addChildShape(toBt(part.pose_in_base), shape.get());
+    impl_->shapes.push_back(std::move(shape));
+  }
+  // Planar body: only mass and yaw inertia matter (the other axes are locked).
+  const btVector3 inertia(robot.yaw_inertia, robot.yaw_inertia, robot.yaw_inertia);
+  impl_->robot_state = std::make_unique<btDefaultMotionState>(btTransform::getIdentity());
+  btRigidBody::btRigidBodyConstructionInfo info(robot.mass, impl_->robot_state.get(),
+                                                impl_->robot_shape.get(), inertia);
+  info.m_friction = params.wall_friction;
+  info.m_restitution = 0.0;
+  info.m_linearDamping = 0.0;
+  info.m_angularDamping = 0.0;
+  impl_->robot = std::make_unique<btRigidBody>(info);
+  impl_->robot->setLinearFactor(btVector3(1, 1, 0));
+  impl_->robot->setAngularFactor(btVector3(0, 0, 1));
+  impl_->robot->setActivationState(DISABLE_DEACTIVATION);
+  w.addRigidBody(impl_->robot.get(), kRobotGroup, kStaticGroup);
+}
+
+Physics::~Physics() = default;
+
+void Physics::setPose(const geometry::Pose2& p) {
+  btTransform t(btQuaternion(btVector3(0, 0, 1), p.yaw), btVector3(p.x, p.y, 0));
+  auto& body = *impl_->robot;
+  body.setWorldTransform(t);
+  body.setInterpolationWorldTransform(t);
+  impl_->robot_state->setWorldTransform(t);
+  body.setLinearVelocity(btVector3(0, 0, 0));
+  body.setAngularVelocity(btVector3(0, 0, 0));
+  body.clearForces();
+  in_contact_ = false;
+  contact_with_.clear();
+}
+
+geometry::Pose2 Physics::pose() const {
+  const btTransform& t = impl_->robot->getWorldTransform();
+  btScalar yaw, pitch, roll;
+  t.getBasis().getEulerZYX(yaw, pitch, roll);
+  return {t.getOrigin().x(), t.getOrigin().y(), geometry::normalizeAngle(yaw)};
+}
+
+Eigen::Vector3d Physics::velocity() const {
+  const btVector3 v = impl_->robot->getLinearVelocity();
+  return {v.x(), v.y(), impl_->robot->getAngularVelocity().z()};
+}
+
+void Physics::step(double v, double w, double dt) {
+  const geometry::Pose2 p = pose();
+  // Velocity of the base origin for a body turning about the axle centre a:
+  // v_origin = v_axle + w z x (origin - a), in the body frame.
+  const double vx_body = v + w * axle_in_base_.y();
+  const double vy_body = -w * axle_in_base_.x();
+  // Mid-step heading: second-order accurate along the arc (Bullet moves the origin linearly).
+  const double mid = p.yaw + 0.5 * w * dt;
+  const double c = std::cos(mid), s = std::sin(mid);
+  auto& body = *impl_->robot;
+  body.setLinearVelocity(btVector3(c * vx_body - s * vy_body, s * vx_body + c * vy_body, 0));
+  body.setAngularVelocity(btVector3(0, 0, w));
+  impl_->world.stepSimulation(dt, 0);
+
+  in_contact_ = false;
+  contact_with_.clear();
+  auto& d = impl_->dispatcher;
+  for (int i = 0; i < d.getNumManifolds(); ++i) {
+    const btPersistentManifold* m = d.getManifoldByIndexInternal(i);
+    const btCollisionObject* a = m->getBody0();
+    const btCollisionObject* b = m->getBody1();
+    if (a != impl_->robot.get() && b != impl_->robot.get()) continue;
+    for (int k = 0; k < m->getNumContacts(); ++k) {
+      if (m->getContactPoint(k).getDistance() < params_.contact_distance) {
+        const btCollisionObject* other = a == impl_->robot.get() ? b : a;
+        in_contact_ = true;
+        const int idx = other->getUserIndex();
+        if (idx >= 0 && idx < static_cast<int>(impl_->static_names.size()))
+          contact_with_ = impl_->static_names[idx];
+        break;
+      }
+    }
+    if (in_contact_) break;
+  }
+}
+
+double Physics::rayCast(const Eigen::Vector3d& from, const Eigen::Vector3d& to) const {
+  const btVector3 f(from.x(), from.y(), from.z()), t(to.x(), to.y(), to.z());
+  btCollisionWorld::ClosestRayResultCallback cb(f, t);
+  cb.m_collisionFilterGroup = kRobotGroup;
+  cb.m_collisionFilterMask = kStaticGroup;
+  impl_->world.rayTest(f, t, cb);
+  return cb.hasHit() ? cb.m_closestHitFraction : 2.0;
+}
+
+}  // namespace whereami::sim

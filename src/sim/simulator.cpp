@@ -1,0 +1,130 @@
+#include "whereami/sim/simulator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace whereami::sim {
+namespace {
+
+DiffDriveParams driveParams(const RobotModel& robot, const SimulatorParams& p) {
+  DiffDriveParams d;
+  d.wheel_radius = robot.wheel_radius;
+  d.wheel_separation = robot.wheel_separation;
+  d.max_wheel_speed = robot.max_wheel_speed;
+  // The motors' torque bounds the wheel's angular acceleration: tau = (I_wheel + m r^2 / 2) a,
+  // each wheel carrying half the robot's mass.
+  const double r = robot.wheel_radius;
+  const double torque_accel = robot.max_wheel_torque / (robot.mass * r * r / 2.0);
+  d.max_wheel_accel = std::min(p.max_wheel_accel, torque_accel);
+  return d;
+}
+
+std::uint64_t every(double physics_rate, double rate, const char* name) {
+  if (!(rate > 0.0)) throw std::invalid_argument(std::string(name) + " must be positive");
+  const double n = physics_rate / rate;
+  return std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(n)));
+}
+
+}  // namespace
+
+void validate(const SimulatorParams& p) {
+  if (!(p.physics_rate >= 50.0)) throw std::invalid_argument("physics_rate must be >= 50 Hz");
+  if (!(p.max_wheel_accel > 0.0)) throw std::invalid_argument("max_wheel_accel must be positive");
+  if (!(p.odometry.slip_stddev >= 0.0))
+    throw std::invalid_argument("odometry slip_stddev must be >= 0");
+  validate(p.laser);
+}
+
+Simulator::Simulator(const Scene& scene, const RobotModel& robot, const SimulatorParams& params,
+                     const geometry::Pose2& spawn)
+    : params_(params),
+      robot_(robot),
+      spawn_(spawn),
+      physics_(scene, robot, params.physics),
+      drive_(driveParams(robot, params)),
+      odometry_(driveParams(robot, params), params.odometry),
+      odom_every_(every(params.physics_rate, params.odom_rate, "odom_rate")),
+      laser_every_(every(params.physics_rate, params.laser.rate, "laser rate")),
+      camera_every_(every(params.physics_rate, params.camera_rate, "camera_rate")) {
+  validate(params_);
+  physics_.setPose(spawn_);
+  seedStreams();
+}
+
+void Simulator::seedStreams() {
+  std::seed_seq laser_seed{params_.seed, std::uint64_t{1}};
+  std::seed_seq odom_seed{params_.seed, std::uint64_t{2}};
+  laser_rng_.seed(laser_seed);
+  odom_rng_.seed(odom_seed);
+}
+
+bool Simulator::command(double v, double w) {
+  if (!drive_.setCommand(v, w)) return false;
+  last_command_step_ = steps_;
+  return true;
+}
+
+unsigned Simulator::step() {
+  const double dt = stepSize();
+  if (params_.cmd_timeout > 0.0 &&
+      static_cast<double>(steps_ - last_command_step_) * dt > params_.cmd_timeout) {
+    drive_.stop();
+  }
+  drive_.step(dt);
+  physics_.step(drive_.bodySpeed(), drive_.bodyYawRate(), dt);
+  const double dl = drive_.leftSpeed() * dt, dr = drive_.rightSpeed() * dt;
+  left_angle_ += dl;
+  right_angle_ += dr;
+  odometry_.update(dl, dr, dt, odom_rng_);
+  if (physics_.inContact() && !was_in_contact_) ++collisions_;
+  was_in_contact_ = physics_.inContact();
+  ++steps_;
+
+  unsigned due = 0;
+  if (steps_ % odom_every_ == 0) due |= kOdom;
+  if (steps_ % laser_every_ == 0) due |= kLaser;
+  if (steps_ % camera_every_ == 0) due |= kCamera;
+  return due;
+}
+
+void Simulator::trueTwist(double* v, double* w) const {
+  const Eigen::Vector3d vel = physics_.velocity();
+  const double yaw = physics_.pose().yaw;
+  *v = vel.x() * std::cos(yaw) + vel.y() * std::sin(yaw);
+  *w = vel.z();
+}
+
+Eigen::Isometry3d Simulator::planar(const geometry::Pose2& p) {
+  return Eigen::Translation3d(p.x, p.y, 0.0) * Eigen::AngleAxisd(p.yaw, Eigen::Vector3d::UnitZ());
+}
+
+void Simulator::scan(std::vector<float>* ranges) {
+  simulateScan(physics_, params_.laser, laserInMap(), laser_rng_, ranges);
+}
+
+Eigen::Isometry3d Simulator::laserInMap() const {
+  return planar(physics_.pose()) * robot_.laser_in_base;
+}
+
+Eigen::Isometry3d Simulator::cameraInMap() const {
+  return planar(physics_.pose()) * robot_.camera_in_base;
+}
+
+void Simulator::teleport(const geometry::Pose2& pose) {
+  physics_.setPose(pose);
+  drive_.reset();
+  was_in_contact_ = false;
+}
+
+void Simulator::reset() {
+  physics_.setPose(spawn_);
+  drive_.reset();
+  odometry_.reset();
+  left_angle_ = right_angle_ = 0.0;
+  collisions_ = 0;
+  was_in_contact_ = false;
+  seedStreams();
+}
+
+}  // namespace whereami::sim

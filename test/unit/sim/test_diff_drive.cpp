@@ -1,0 +1,109 @@
+// Wheel limits and odometry error models.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "whereami/sim/diff_drive.hpp"
+
+using namespace whereami::sim;
+using whereami::geometry::Pose2;
+
+namespace {
+DiffDriveParams params() {
+  DiffDriveParams p;
+  p.wheel_radius = 0.1;
+  p.wheel_separation = 0.26;
+  p.max_wheel_speed = 20.0;
+  p.max_wheel_accel = 10.0;
+  return p;
+}
+void settle(DiffDrive* d) {
+  for (int i = 0; i < 10000; ++i) d->step(0.001);
+}
+}  // namespace
+
+TEST(DiffDrive, InverseKinematics) {
+  DiffDrive d(params());
+  ASSERT_TRUE(d.setCommand(0.5, 1.0));
+  settle(&d);
+  EXPECT_NEAR(d.leftSpeed(), (0.5 - 0.13) / 0.1, 1e-9);
+  EXPECT_NEAR(d.rightSpeed(), (0.5 + 0.13) / 0.1, 1e-9);
+  EXPECT_NEAR(d.bodySpeed(), 0.5, 1e-9);
+  EXPECT_NEAR(d.bodyYawRate(), 1.0, 1e-9);
+  EXPECT_FALSE(d.lastCommandClamped());
+}
+
+TEST(DiffDrive, ExcessiveSpeedIsClampedKeepingTheCurvature) {
+  DiffDrive d(params());
+  ASSERT_TRUE(d.setCommand(1.0, 10.0));  // right wheel would need 23 rad/s
+  EXPECT_TRUE(d.lastCommandClamped());
+  settle(&d);
+  EXPECT_NEAR(std::max(std::abs(d.leftSpeed()), std::abs(d.rightSpeed())), 20.0, 1e-9);
+  EXPECT_NEAR(d.bodyYawRate() / d.bodySpeed(), 10.0, 1e-9);
+}
+
+TEST(DiffDrive, AccelerationIsLimited) {
+  DiffDrive d(params());
+  d.setCommand(1.0, 0.0);  // 10 rad/s on both wheels
+  d.step(0.1);             // 10 rad/s^2 * 0.1 s
+  EXPECT_NEAR(d.leftSpeed(), 1.0, 1e-12);
+  EXPECT_NEAR(d.rightSpeed(), 1.0, 1e-12);
+}
+
+TEST(DiffDrive, NonFiniteCommandsAreRejected) {
+  DiffDrive d(params());
+  d.setCommand(0.2, 0.0);
+  EXPECT_FALSE(d.setCommand(NAN, 0.0));
+  EXPECT_FALSE(d.setCommand(0.0, INFINITY));
+  settle(&d);
+  EXPECT_NEAR(d.bodySpeed(), 0.2, 1e-9);
+}
+
+TEST(WheelOdometry, ErrorFreeOdometryIntegratesExactly) {
+  WheelOdometry odo(params(), OdometryErrors{});
+  std::mt19937_64 rng(1);
+  for (int i = 0; i < 1000; ++i) odo.update(0.01, 0.01, 0.01, rng);  // 10 rad each: 1 m
+  EXPECT_NEAR(odo.pose().x, 1.0, 1e-12);
+  EXPECT_NEAR(odo.pose().y, 0.0, 1e-12);
+  EXPECT_NEAR(odo.speed(), 0.1, 1e-12);
+}
+
+TEST(WheelOdometry, SystematicRadiusErrorCurvesAStraightDrive) {
+  OdometryErrors e;
+  e.right_radius_error = 0.01;  // the odometry believes the right wheel 1 % larger
+  WheelOdometry odo(params(), e);
+  std::mt19937_64 rng(1);
+  for (int i = 0; i < 1000; ++i) odo.update(0.01, 0.01, 0.01, rng);
+  // dtheta per unit rotation = r * 0.01 / L -> after 10 rad: 0.1 * 0.01 * 10 / 0.26
+  EXPECT_NEAR(odo.pose().yaw, 0.1 * 0.01 * 10 / 0.26, 1e-12);
+  EXPECT_GT(odo.pose().y, 0.0);  // drifts left
+}
+
+TEST(WheelOdometry, SlipVarianceGrowsWithRotationNotWithStepCount) {
+  OdometryErrors e;
+  e.slip_stddev = 0.05;
+  const auto variance_of_x = [&](int steps) {
+    std::mt19937_64 rng(42);
+    const int runs = 3000;
+    double sum = 0, sum2 = 0;
+    for (int r = 0; r < runs; ++r) {
+      WheelOdometry odo(params(), e);
+      for (int i = 0; i < steps; ++i) odo.update(10.0 / steps, 10.0 / steps, 0.01, rng);
+      sum += odo.pose().x;
+      sum2 += odo.pose().x * odo.pose().x;
+    }
+    return sum2 / runs - (sum / runs) * (sum / runs);
+  };
+  // var(x) = (r/2)^2 * 2 wheels * slip^2 * 10 rad = 1.25e-4 m^2
+  const double expected = 0.05 * 0.05 * 2 * 0.05 * 0.05 * 10;
+  EXPECT_NEAR(variance_of_x(50), expected, 0.12 * expected);
+  EXPECT_NEAR(variance_of_x(500), expected, 0.12 * expected);
+}
+
+TEST(Integration, MidpointRule) {
+  const Pose2 p = integrateMidpoint(Pose2{1.0, 2.0, 0.0}, 1.0, M_PI / 2);
+  EXPECT_NEAR(p.x, 1.0 + std::cos(M_PI / 4), 1e-12);
+  EXPECT_NEAR(p.y, 2.0 + std::sin(M_PI / 4), 1e-12);
+  EXPECT_NEAR(p.yaw, M_PI / 2, 1e-12);
+}

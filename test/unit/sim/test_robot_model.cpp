@@ -1,0 +1,100 @@
+// URDF -> RobotModel for both shipped robots, and the errors for unusable URDFs.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "whereami/sim/robot_model.hpp"
+
+using whereami::sim::parseRobotModel;
+using whereami::sim::RobotModel;
+using whereami::sim::RobotModelError;
+
+namespace {
+
+std::string readFile(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+std::string urdf(const std::string& robot) {
+  return readFile(std::string(WHEREAMI_SOURCE_DIR) + "/urdf/" + robot + ".urdf");
+}
+
+void expectError(const std::string& xml, const std::string& needle) {
+  try {
+    parseRobotModel(xml, "robot.urdf");
+    ADD_FAILURE() << "expected an error containing '" << needle << "'";
+  } catch (const RobotModelError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind("robot.urdf: ", 0), 0u) << what;
+    EXPECT_NE(what.find(needle), std::string::npos) << what;
+    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+  }
+}
+
+}  // namespace
+
+TEST(RobotModel, BenchmarkHasThePapersDimensions) {
+  const RobotModel r = parseRobotModel(urdf("benchmark"), "benchmark.urdf");
+  EXPECT_EQ(r.name, "benchmark");
+  EXPECT_DOUBLE_EQ(r.wheel_radius, 0.1);                 // Table 1
+  EXPECT_NEAR(r.wheel_separation, 0.26, 1e-9);           // 0.2 chassis + gaps + wheel width
+  EXPECT_NEAR(r.axle_centre_in_base.norm(), 0.0, 1e-9);  // base_footprint under the axle
+  // Wheels at the chassis centre: the chassis box is centred on the axle.
+  bool found_chassis = false;
+  for (const auto& part : r.collision) {
+    if (part.link == "chassis_link" && part.type == whereami::sim::CollisionPart::Type::kBox &&
+        std::abs(part.size.x() - 0.4) < 1e-9) {
+      found_chassis = true;
+      EXPECT_NEAR(part.pose_in_base.translation().x(), 0.0, 1e-9);
+      EXPECT_NEAR(part.size.y(), 0.2, 1e-9);
+      EXPECT_NEAR(part.size.z(), 0.1, 1e-9);
+      EXPECT_NEAR(part.pose_in_base.translation().z(), 0.1, 1e-9);  // axle height = radius
+    }
+  }
+  EXPECT_TRUE(found_chassis);
+  // Laser on top towards the camera (front).
+  EXPECT_GT(r.laser_in_base.translation().x(), 0.1);
+  EXPECT_NEAR(r.laser_in_base.translation().z(), 0.17, 1e-9);
+  EXPECT_GT(r.mass, 5.0);
+  EXPECT_GT(r.yaw_inertia, 0.0);
+}
+
+TEST(RobotModel, AlternativeHasRearWheelsAndAHigherLaser) {
+  const RobotModel alt = parseRobotModel(urdf("alternative"), "alternative.urdf");
+  const RobotModel bench = parseRobotModel(urdf("benchmark"), "benchmark.urdf");
+  EXPECT_DOUBLE_EQ(alt.wheel_radius, 0.1);  // Table 2
+  // Wheels at the rear: the chassis centre lies 0.15 m ahead of the axle.
+  bool chassis_ahead = false;
+  for (const auto& part : alt.collision)
+    if (part.link == "chassis_link" && std::abs(part.size.x() - 0.4) < 1e-9)
+      chassis_ahead = std::abs(part.pose_in_base.translation().x() - 0.15) < 1e-9;
+  EXPECT_TRUE(chassis_ahead);
+  EXPECT_GT(alt.laser_in_base.translation().z(), bench.laser_in_base.translation().z() + 0.1);
+}
+
+TEST(RobotModel, CameraOpticalFrameLooksForward) {
+  const RobotModel r = parseRobotModel(urdf("benchmark"), "benchmark.urdf");
+  // Optical z axis (viewing direction) = robot's +x; optical x (image right) = robot's -y.
+  const Eigen::Vector3d z = r.camera_in_base.rotation() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d x = r.camera_in_base.rotation() * Eigen::Vector3d::UnitX();
+  EXPECT_NEAR(z.x(), 1.0, 1e-9);
+  EXPECT_NEAR(x.y(), -1.0, 1e-9);
+  EXPECT_GT(r.camera_in_base.translation().x(), 0.2);
+}
+
+TEST(RobotModel, BadInput) {
+  expectError("", "empty robot description");
+  expectError("<robot name='x'><link name='a'>", "URDF does not parse");
+  const std::string good = urdf("benchmark");
+  std::string no_wheel = good;
+  no_wheel.replace(no_wheel.find("left_wheel_joint"), 16, "left_whee1_joint");
+  expectError(no_wheel, "no joint named 'left_wheel_joint'");
+  std::string no_laser = good;
+  for (std::size_t at; (at = no_laser.find("laser_link")) != std::string::npos;)
+    no_laser.replace(at, 10, "lidar_link");
+  expectError(no_laser, "no link named 'laser_link'");
+}

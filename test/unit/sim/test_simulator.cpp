@@ -1,0 +1,214 @@
+// The simulation loop: odometry vs ground truth, repeatability, teleport, collisions, laser.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "sim_fixtures.hpp"
+#include "whereami/sim/simulator.hpp"
+
+using namespace whereami::sim;
+using whereami::geometry::Pose2;
+using whereami::sim::testing::box;
+using whereami::sim::testing::shippedRobot;
+using whereami::sim::testing::wallAtTwo;
+
+namespace {
+
+SimulatorParams quiet() {
+  SimulatorParams p;
+  p.laser.noise_stddev = 0.0;
+  p.odometry = OdometryErrors{};
+  return p;
+}
+
+/// A scripted drive: (until time, v, w) segments.
+struct Segment {
+  double until, v, w;
+};
+const std::vector<Segment> kScript = {
+    {2.0, 0.3, 0.0}, {4.0, 0.3, 0.6}, {5.0, 0.0, -1.0}, {8.0, 0.25, -0.3}, {10.0, 0.4, 0.2}};
+
+void drive(Simulator* sim, const std::vector<Segment>& script, std::vector<Pose2>* truth = nullptr) {
+  for (const auto& seg : script) {
+    while (sim->time() < seg.until - 1e-9) {
+      sim->command(seg.v, seg.w);
+      sim->step();
+      if (truth) truth->push_back(sim->truePose());
+    }
+  }
+}
+
+Scene openSpace() {
+  Scene s;
+  s.solids.push_back(box("far", 50.0, 0.0, 1.0, 1.0, 1.0));
+  return s;
+}
+
+}  // namespace
+
+TEST(Simulator, NoiseFreeOdometryEqualsGroundTruth) {
+  for (const std::string robot : {"benchmark", "alternative"}) {
+    SCOPED_TRACE(robot);
+    const Pose2 spawn{1.0, -2.0, 0.7};
+    Simulator sim(openSpace(), shippedRobot(robot), quiet(), spawn);
+    drive(&sim, kScript);
+    const Pose2 truth_in_odom = spawn.inverse().compose(sim.truePose());
+    const Pose2& odom = sim.odometry().pose();
+    EXPECT_NEAR(odom.x, truth_in_odom.x, 1e-6);
+    EXPECT_NEAR(odom.y, truth_in_odom.y, 1e-6);
+    EXPECT_NEAR(odom.yaw, truth_in_odom.yaw, 1e-6);
+    // and it moved: the script covers a few metres
+    EXPECT_GT(std::hypot(truth_in_odom.x, truth_in_odom.y), 1.5);
+  }
+}
+
+TEST(Simulator, NoisyOdometryDriftsFromGroundTruth) {
+  SimulatorParams p = quiet();
+  p.odometry.slip_stddev = 0.05;
+  p.odometry.left_radius_error = 0.01;
+  Simulator sim(openSpace(), shippedRobot("benchmark"), p, Pose2{});
+  drive(&sim, kScript);
+  const Pose2 t = sim.truePose(), o = sim.odometry().pose();
+  EXPECT_GT(std::hypot(t.x - o.x, t.y - o.y), 0.005);
+}
+
+TEST(Simulator, SameSeedSameRunDifferentSeedDifferentNoise) {
+  SimulatorParams p;  // default noise on
+  p.odometry.slip_stddev = 0.02;
+  p.seed = 7;
+  const auto run = [&](std::uint64_t seed, std::vector<Pose2>* truth, std::vector<float>* scan,
+                       Pose2* odom) {
+    SimulatorParams q = p;
+    q.seed = seed;
+    Simulator sim(wallAtTwo(), shippedRobot("benchmark"), q, Pose2{-1.0, 0.0, 0.0});
+    drive(&sim, kScript, truth);
+    sim.scan(scan);
+    *odom = sim.odometry().pose();
+  };
+  std::vector<Pose2> t1, t2, t3;
+  std::vector<float> s1, s2, s3;
+  Pose2 o1, o2, o3;
+  run(7, &t1, &s1, &o1);
+  run(7, &t2, &s2, &o2);
+  run(8, &t3, &s3, &o3);
+  ASSERT_EQ(t1.size(), t2.size());
+  for (std::size_t i = 0; i < t1.size(); ++i) {
+    ASSERT_EQ(t1[i].x, t2[i].x) << i;
+    ASSERT_EQ(t1[i].y, t2[i].y) << i;
+    ASSERT_EQ(t1[i].yaw, t2[i].yaw) << i;
+  }
+  ASSERT_EQ(s1.size(), s2.size());
+  for (std::size_t i = 0; i < s1.size(); ++i) {
+    if (!std::isnan(s1[i])) {
+      ASSERT_EQ(s1[i], s2[i]) << i;
+    }
+  }
+  EXPECT_EQ(o1.x, o2.x);
+  EXPECT_NE(o1.x, o3.x);  // another seed, other noise
+}
+
+TEST(Simulator, TeleportMovesGroundTruthNotOdometry) {
+  Simulator sim(openSpace(), shippedRobot("benchmark"), quiet(), Pose2{});
+  drive(&sim, {{1.0, 0.3, 0.0}});
+  const Pose2 odom_before = sim.odometry().pose();
+  sim.teleport(Pose2{5.0, 3.0, 1.0});
+  EXPECT_NEAR(sim.truePose().x, 5.0, 1e-12);
+  EXPECT_NEAR(sim.truePose().y, 3.0, 1e-12);
+  sim.step();
+  EXPECT_NEAR(sim.odometry().pose().x, odom_before.x, 1e-3);
+  EXPECT_NEAR(sim.odometry().pose().y, odom_before.y, 1e-3);
+}
+
+TEST(Simulator, DrivingIntoAWallCountsOneCollisionAndStops) {
+  Simulator sim(wallAtTwo(), shippedRobot("benchmark"), quiet(), Pose2{});
+  drive(&sim, {{10.0, 0.5, 0.0}});
+  EXPECT_EQ(sim.collisions(), 1u);
+  EXPECT_TRUE(sim.inContact());
+  EXPECT_NEAR(sim.truePose().x, 1.75, 0.01);
+  // The wheels slipped against the wall: odometry ran ahead of the truth.
+  EXPECT_GT(sim.odometry().pose().x, sim.truePose().x + 1.0);
+}
+
+TEST(Simulator, CommandTimeoutStopsTheRobot) {
+  Simulator sim(openSpace(), shippedRobot("benchmark"), quiet(), Pose2{});
+  sim.command(0.3, 0.0);
+  while (sim.time() < 3.0) sim.step();  // no command after t = 0
+  double v, w;
+  sim.trueTwist(&v, &w);
+  EXPECT_NEAR(v, 0.0, 1e-12);
+  EXPECT_LT(sim.truePose().x, 0.3 * 0.5 + 0.05);  // moved for about cmd_timeout
+}
+
+TEST(Simulator, SensorsAreDueAtTheirRates) {
+  Simulator sim(openSpace(), shippedRobot("benchmark"), quiet(), Pose2{});
+  int odom = 0, laser = 0, camera = 0;
+  while (sim.time() < 10.0 - 1e-9) {
+    const unsigned due = sim.step();
+    odom += (due & Simulator::kOdom) != 0;
+    laser += (due & Simulator::kLaser) != 0;
+    camera += (due & Simulator::kCamera) != 0;
+  }
+  EXPECT_EQ(odom, 500);
+  EXPECT_EQ(laser, 100);
+  EXPECT_EQ(camera, 100);
+}
+
+TEST(Simulator, LaserSeesTheWallAndLowObstaclesDependOnMountHeight) {
+  Scene s = wallAtTwo();
+  s.solids.push_back(box("low", 1.0, -0.8, 0.3, 0.3, 0.25));  // below the alternative's laser
+  for (const std::string robot : {"benchmark", "alternative"}) {
+    SCOPED_TRACE(robot);
+    SimulatorParams p = quiet();
+    Simulator sim(s, shippedRobot(robot), p, Pose2{0.0, 0.0, 0.0});
+    std::vector<float> r;
+    sim.scan(&r);
+    ASSERT_EQ(r.size(), 360u);
+    const Eigen::Vector3d laser = sim.laserInMap().translation();
+    // The beam closest to straight ahead.
+    const double inc = p.laser.increment();
+    const int ahead = static_cast<int>(std::lround((0.0 - p.laser.angle_min) / inc));
+    const double a = p.laser.angle_min + ahead * inc;
+    EXPECT_NEAR(r[ahead], (2.0 - laser.x()) / std::cos(a), 2e-3);
+    // Beam towards the low box's near face centre (x = 0.85, y = -0.8).
+    const double bearing = std::atan2(-0.8 - laser.y(), 0.85 - laser.x());
+    const int k = static_cast<int>(std::lround((bearing - p.laser.angle_min) / inc));
+    const bool sees_low = r[k] < 1.5;
+    EXPECT_EQ(sees_low, robot == "benchmark") << r[k];
+    // Straight behind is outside a 180 degree scan; to the side there is nothing: +inf.
+    EXPECT_TRUE(std::isinf(r[0]) && r[0] > 0) << r[0];
+  }
+}
+
+TEST(Simulator, DropoutsAreNaN) {
+  SimulatorParams p = quiet();
+  p.laser.dropout_probability = 1.0;
+  Simulator sim(wallAtTwo(), shippedRobot("benchmark"), p, Pose2{});
+  std::vector<float> r;
+  sim.scan(&r);
+  for (float v : r) EXPECT_TRUE(std::isnan(v));
+}
+
+TEST(Simulator, ResetReturnsToSpawnAndRestartsTheNoise) {
+  SimulatorParams p;
+  p.odometry.slip_stddev = 0.05;
+  Simulator sim(openSpace(), shippedRobot("benchmark"), p, Pose2{1.0, 1.0, 0.0});
+  drive(&sim, {{2.0, 0.3, 0.2}});
+  std::vector<float> first;
+  sim.scan(&first);
+  sim.reset();
+  EXPECT_NEAR(sim.truePose().x, 1.0, 1e-12);
+  EXPECT_NEAR(sim.odometry().pose().x, 0.0, 1e-12);
+  EXPECT_EQ(sim.collisions(), 0u);
+  EXPECT_GT(sim.time(), 1.9);  // time keeps running forward
+}
+
+TEST(Simulator, InvalidParametersAreRejected) {
+  SimulatorParams p;
+  p.laser.beams = 0;
+  EXPECT_THROW(Simulator(openSpace(), shippedRobot("benchmark"), p, Pose2{}),
+               std::invalid_argument);
+  p = SimulatorParams{};
+  p.laser.range_max = 0.05;
+  EXPECT_THROW(validate(p), std::invalid_argument);
+}
