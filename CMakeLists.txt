@@ -27,6 +27,7 @@ find_package(PkgConfig REQUIRED)
 # simulated time keep sub-millimetre accuracy.
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 
 add_library(whereami_core STATIC
   src/map/occupancy_grid.cpp
@@ -37,13 +38,14 @@ add_library(whereami_core STATIC
   src/sim/diff_drive.cpp
   src/sim/laser.cpp
   src/sim/simulator.cpp
+  src/sim/camera_renderer.cpp
 )
 target_include_directories(whereami_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_include_directories(whereami_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(whereami_core
   PUBLIC yaml-cpp ${OpenCV_LIBS} Eigen3::Eigen
-  PRIVATE PkgConfig::BULLET PkgConfig::URDFDOM)
+  PRIVATE PkgConfig::BULLET PkgConfig::URDFDOM PkgConfig::OSMESA)
 target_compile_options(whereami_core PRIVATE ${WHEREAMI_WARNINGS})
 set_target_properties(whereami_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
@@ -61,14 +63,20 @@ find_package(catkin REQUIRED COMPONENTS
   tf2
   tf2_ros
   tf2_geometry_msgs
+  message_generation
 )
-catkin_package()
+add_message_files(DIRECTORY msg FILES Contacts.msg)
+add_service_files(DIRECTORY srv FILES Teleport.srv)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
 
 add_library(whereami_ros STATIC src/ros/conversions.cpp)
 set_target_properties(whereami_ros PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(whereami_ros PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_include_directories(whereami_ros SYSTEM PUBLIC ${catkin_INCLUDE_DIRS})
+target_include_directories(whereami_ros SYSTEM PUBLIC ${catkin_INCLUDE_DIRS}
+  ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_INCLUDE_DESTINATION})
+add_dependencies(whereami_ros ${PROJECT_NAME}_generate_messages_cpp)
 target_link_libraries(whereami_ros PUBLIC whereami_core ${catkin_LIBRARIES})
 target_compile_options(whereami_ros PRIVATE ${WHEREAMI_WARNINGS})
 
@@ -80,6 +88,7 @@ function(whereami_node name source)
 endfunction()
 
 whereami_node(map_server src/nodes/map_server_node.cpp)
+whereami_node(world src/nodes/world_node.cpp)
 
 install(DIRECTORY maps config launch worlds urdf
   DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}
@@ -105,7 +114,8 @@ if(CATKIN_ENABLE_TESTING)
     test/unit/sim/test_world.cpp
     test/unit/sim/test_physics.cpp
     test/unit/sim/test_diff_drive.cpp
-    test/unit/sim/test_simulator.cpp)
+    test/unit/sim/test_simulator.cpp
+    test/unit/sim/test_camera_renderer.cpp)
   target_link_libraries(test_sim whereami_core gtest_main)
   target_compile_definitions(test_sim PRIVATE WHEREAMI_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   target_compile_options(test_sim PRIVATE ${WHEREAMI_WARNINGS})
@@ -115,6 +125,8 @@ if(CATKIN_ENABLE_TESTING)
 
   find_package(rostest REQUIRED)
   add_rostest(test/ros/map_server.test)
+  add_rostest(test/ros/world.test ARGS robot:=benchmark)
+  add_rostest(test/ros/world.test ARGS robot:=alternative)
 
   catkin_add_nosetests(test/lint)
 endif()

@@ -12,6 +12,8 @@
   <license>BSD-3-Clause</license>
 
   <buildtool_depend>catkin</buildtool_depend>
+  <build_depend>message_generation</build_depend>
+  <exec_depend>message_runtime</exec_depend>
 
   <!-- ROS 1 -->
   <depend>roscpp</depend>
@@ -28,6 +30,12 @@
   <!-- ROS-free core -->
   <depend>yaml-cpp</depend>
   <depend>libopencv-dev</depend>
+  <depend>eigen</depend>
+  <depend>bullet</depend>
+  <depend>urdfdom</depend>
+  <depend>osmesa</depend>
+
+  <exec_depend>robot_state_publisher</exec_depend>
 
   <exec_depend>rospy</exec_depend>
   <exec_depend>roslaunch</exec_depend>

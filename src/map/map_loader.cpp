@@ -126,6 +126,13 @@ MapMetadata readMapYaml(const std::string& yaml_path) {
     throw MapError(yaml_path, std::string("cannot read YAML: ") + e.what());
   }
   if (!doc.IsMap()) throw MapError(yaml_path, "expected a YAML mapping of map_server fields");
+  // A whereami world file names its map: follow it, so one file serves world and map nodes.
+  if (!doc["image"] && doc["map"] && doc["map"].IsScalar()) {
+    std::string map_path = doc["map"].Scalar();
+    if (!map_path.empty() && map_path[0] != '/') map_path = directoryOf(yaml_path) + "/" + map_path;
+    if (map_path == yaml_path) throw MapError(yaml_path, "world file names itself as its map");
+    return readMapYaml(map_path);
+  }
 
   MapMetadata meta;
   const YAML::Node image = requireField(doc, "image", yaml_path);

@@ -32,8 +32,7 @@ geometry::Pose2 integrateMidpoint(const geometry::Pose2& pose, double ds, double
           geometry::normalizeAngle(pose.yaw + dtheta)};
 }
 
-void WheelOdometry::update(double dphi_left, double dphi_right, double dt,
-                           std::mt19937_64& rng) {
+void WheelOdometry::update(double dphi_left, double dphi_right, double dt, std::mt19937_64& rng) {
   if (errors_.slip_stddev > 0.0) {
     std::normal_distribution<double> n(0.0, 1.0);
     dphi_left += errors_.slip_stddev * std::sqrt(std::abs(dphi_left)) * n(rng);

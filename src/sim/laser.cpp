@@ -14,7 +14,8 @@ void validate(const LaserParams& p) {
   if (p.beams < 1) fail("beams must be at least 1");
   if (!(p.angle_max >= p.angle_min)) fail("angle_max must not be below angle_min");
   if (p.angle_max - p.angle_min > 2 * M_PI + 1e-9) fail("the field of view exceeds 2 pi");
-  if (!(p.range_min >= 0.0) || !(p.range_max > p.range_min)) fail("need 0 <= range_min < range_max");
+  if (!(p.range_min >= 0.0) || !(p.range_max > p.range_min))
+    fail("need 0 <= range_min < range_max");
   if (!(p.rate > 0.0)) fail("rate must be positive");
   if (!(p.noise_stddev >= 0.0)) fail("noise_stddev must be >= 0");
   if (!(p.dropout_probability >= 0.0 && p.dropout_probability <= 1.0))

@@ -73,7 +73,9 @@ Physics::Physics(const Scene& scene, const RobotModel& robot, const PhysicsParam
     std::unique_ptr<btCollisionShape> shape;
     const btVector3 half(part.size.x() / 2, part.size.y() / 2, part.size.z() / 2);
     switch (part.type) {
-      case CollisionPart::Type::kBox: shape = std::make_unique<btBoxShape>(half); break;
+      case CollisionPart::Type::kBox:
+        shape = std::make_unique<btBoxShape>(half);
+        break;
       case CollisionPart::Type::kCylinder:
         shape = std::make_unique<btCylinderShapeZ>(half);
         break;

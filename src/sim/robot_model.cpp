@@ -87,9 +87,9 @@ RobotModel parseRobotModel(const std::string& urdf_xml, const std::string& sourc
       throw RobotModelError(source, std::string("URDF does not parse: ") + oneLine(e.what()));
     }
     if (!model) {
-      throw RobotModelError(source, "URDF does not parse" +
-                                        (errors.first().empty() ? std::string()
-                                                                : ": " + oneLine(errors.first())));
+      throw RobotModelError(
+          source, "URDF does not parse" +
+                      (errors.first().empty() ? std::string() : ": " + oneLine(errors.first())));
     }
   }
 

@@ -87,8 +87,8 @@ World loadWorld(const std::string& path) {
   try {
     doc = YAML::LoadFile(path);
   } catch (const YAML::ParserException& e) {
-    throw WorldError(path, "YAML does not parse: line " + std::to_string(e.mark.line + 1) + ": " +
-                               e.msg);
+    throw WorldError(path,
+                     "YAML does not parse: line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
   if (!doc.IsMap()) throw WorldError(path, "expected a YAML mapping");
 

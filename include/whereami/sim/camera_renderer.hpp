@@ -32,7 +32,7 @@ struct CameraIntrinsics {
 /// current in every call, so several instances may be used (from one thread) in one process.
 ///
 /// Drawn: the floor (plane z = 0, a square ±far_clip around the camera, flat scene.floor
-/// colour), the solids (scene colours with a fixed per-face shading factor of about 0.6..0.95,
+/// colour), the solids (scene colours with a fixed per-face shading factor of 0.55..0.95,
 /// so the faces of a box differ while hues stay recognisable), and scene.sky elsewhere.
 /// A camera point (X, Y, Z) with Z > 0 lands at pixel u = fx X / Z + cx, v = fy Y / Z + cy.
 class CameraRenderer {
@@ -43,6 +43,7 @@ class CameraRenderer {
   ~CameraRenderer();
   CameraRenderer(const CameraRenderer&) = delete;
   CameraRenderer& operator=(const CameraRenderer&) = delete;
+  /// Movable; a moved-from renderer throws std::logic_error from setScene() and render().
   CameraRenderer(CameraRenderer&&) noexcept;
   CameraRenderer& operator=(CameraRenderer&&) noexcept;
 

@@ -31,7 +31,10 @@ class DiffDrive {
   /// True when the last accepted command had to be scaled down to the wheel speed limit.
   bool lastCommandClamped() const { return clamped_; }
   void stop() { target_left_ = target_right_ = 0.0; }
-  void reset() { stop(); left_ = right_ = 0.0; }
+  void reset() {
+    stop();
+    left_ = right_ = 0.0;
+  }
 
   /// Move the wheel speeds towards their targets for `dt` seconds.
   void step(double dt);
@@ -71,8 +74,8 @@ class WheelOdometry {
   void reset(const geometry::Pose2& pose = {});
 
   const geometry::Pose2& pose() const { return pose_; }
-  double speed() const { return v_; }     ///< m/s, from the last update
-  double yawRate() const { return w_; }   ///< rad/s, from the last update
+  double speed() const { return v_; }    ///< m/s, from the last update
+  double yawRate() const { return w_; }  ///< rad/s, from the last update
 
  private:
   DiffDriveParams nominal_;

@@ -40,10 +40,10 @@ struct RobotModel {
   double wheel_separation = 0.0;  ///< m, between the two wheels' centres
   /// Midpoint of the wheel axle in the base frame (x, y); the point the robot turns about.
   Eigen::Vector2d axle_centre_in_base = Eigen::Vector2d::Zero();
-  double max_wheel_speed = 20.0;   ///< rad/s, the wheel joints' velocity limit
-  double max_wheel_torque = 5.0;   ///< N m, the wheel joints' effort limit
-  double mass = 0.0;               ///< kg, all links
-  double yaw_inertia = 0.0;        ///< kg m^2 about the base frame's z axis (approximate)
+  double max_wheel_speed = 20.0;         ///< rad/s, the wheel joints' velocity limit
+  double max_wheel_torque = 5.0;         ///< N m, the wheel joints' effort limit
+  double mass = 0.0;                     ///< kg, all links
+  double yaw_inertia = 0.0;              ///< kg m^2 about the base frame's z axis (approximate)
   std::vector<CollisionPart> collision;  ///< every link's collision geometry, in the base frame
   Eigen::Isometry3d laser_in_base = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d camera_in_base = Eigen::Isometry3d::Identity();

@@ -19,10 +19,10 @@
 namespace whereami::sim {
 
 struct SimulatorParams {
-  double physics_rate = 500.0;  ///< Hz, physics steps per simulated second
-  double odom_rate = 50.0;      ///< Hz, odometry / joint state publication
-  double camera_rate = 10.0;    ///< Hz
-  double cmd_timeout = 0.5;     ///< s without cmd_vel after which the wheels stop; <= 0: never
+  double physics_rate = 500.0;    ///< Hz, physics steps per simulated second
+  double odom_rate = 50.0;        ///< Hz, odometry / joint state publication
+  double camera_rate = 10.0;      ///< Hz
+  double cmd_timeout = 0.5;       ///< s without cmd_vel after which the wheels stop; <= 0: never
   double max_wheel_accel = 10.0;  ///< rad/s^2 (also bounded by the URDF's torque limit)
   OdometryErrors odometry;
   LaserParams laser;

@@ -21,13 +21,13 @@ class WorldError : public std::runtime_error {
 };
 
 struct World {
-  std::string source;          ///< the world file
-  std::string map_yaml;        ///< the map_server YAML it stands on
-  map::OccupancyGrid map;      ///< that map, loaded
-  double wall_height = 1.0;    ///< m, height of the extruded walls
+  std::string source;        ///< the world file
+  std::string map_yaml;      ///< the map_server YAML it stands on
+  map::OccupancyGrid map;    ///< that map, loaded
+  double wall_height = 1.0;  ///< m, height of the extruded walls
   Colour wall_colour{0.85f, 0.83f, 0.78f};
-  geometry::Pose2 spawn;       ///< default robot pose in the map frame
-  std::vector<Solid> solids;   ///< extra solids, in the map frame
+  geometry::Pose2 spawn;      ///< default robot pose in the map frame
+  std::vector<Solid> solids;  ///< extra solids, in the map frame
 };
 
 /// Load a world YAML, or a plain map_server YAML (recognised by its `image` field).

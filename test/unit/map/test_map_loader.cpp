@@ -254,6 +254,16 @@ TEST_F(MapLoaderTest, ImagePathsAreRelativeToTheYamlOrAbsolute) {
   EXPECT_EQ(loadMap(path("abs.yaml")).at(0, 0), 100);
 }
 
+TEST_F(MapLoaderTest, AWorldFileLeadsToItsMap) {
+  writeGray("m.pgm", {{0, 255}});
+  writeYaml("m.pgm");
+  const std::string world = writeText("world.yaml", "map: map.yaml\nsolids: []\n");
+  MapMetadata meta;
+  const OccupancyGrid g = loadMap(world, &meta);
+  EXPECT_EQ(meta.image_path, path("m.pgm"));
+  EXPECT_EQ(g.at(0, 0), 100);
+}
+
 // ---- bad input: one line naming the file and the problem ----
 
 TEST_F(MapLoaderTest, MissingYaml) {

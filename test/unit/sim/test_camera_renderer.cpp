@@ -30,8 +30,8 @@ constexpr Colour kBlue{0.0f, 0.0f, 1.0f};
 /// Optical frame of a camera at `position` whose body (x forward, z up) has yaw, then pitch
 /// (positive = looking down).
 Eigen::Isometry3d opticalPose(const Eigen::Vector3d& position, double yaw, double pitch = 0.0) {
-  Eigen::Matrix3d body_to_optical;  // columns: optical x, y, z in the body frame
-  body_to_optical << 0, 0, 1,       //
+  Eigen::Matrix3d optical_in_body;  // columns: optical x, y, z in the body frame
+  optical_in_body << 0, 0, 1,       //
       -1, 0, 0,                     //
       0, -1, 0;
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
@@ -39,7 +39,7 @@ Eigen::Isometry3d opticalPose(const Eigen::Vector3d& position, double yaw, doubl
   pose.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
                    Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()))
                       .toRotationMatrix() *
-                  body_to_optical;
+                  optical_in_body;
   return pose;
 }
 

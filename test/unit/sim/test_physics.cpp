@@ -26,8 +26,8 @@ TEST(Physics, RayPassesOverALowSolidAndNeverHitsTheRobot) {
   s.solids.push_back(box("low", 1.0, 0.0, 0.2, 0.6, 0.25));
   Physics p(s, shippedRobot("benchmark"));
   p.setPose(Pose2{0.0, 0.0, 0.0});
-  EXPECT_NEAR(p.rayCast({0, 0, 0.2}, {10, 0, 0.2}) * 10, 0.9, 1e-3);   // below 0.25: hits it
-  EXPECT_NEAR(p.rayCast({0, 0, 0.3}, {10, 0, 0.3}) * 10, 2.0, 1e-3);   // above: over it
+  EXPECT_NEAR(p.rayCast({0, 0, 0.2}, {10, 0, 0.2}) * 10, 0.9, 1e-3);  // below 0.25: hits it
+  EXPECT_NEAR(p.rayCast({0, 0, 0.3}, {10, 0, 0.3}) * 10, 2.0, 1e-3);  // above: over it
   // From inside the robot's own body outwards: the robot is not an obstacle to its sensors.
   EXPECT_NEAR(p.rayCast({-0.3, 0, 0.1}, {9.7, 0, 0.1}) * 10, 1.2, 1e-3);
 }

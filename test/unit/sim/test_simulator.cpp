@@ -29,7 +29,8 @@ struct Segment {
 const std::vector<Segment> kScript = {
     {2.0, 0.3, 0.0}, {4.0, 0.3, 0.6}, {5.0, 0.0, -1.0}, {8.0, 0.25, -0.3}, {10.0, 0.4, 0.2}};
 
-void drive(Simulator* sim, const std::vector<Segment>& script, std::vector<Pose2>* truth = nullptr) {
+void drive(Simulator* sim, const std::vector<Segment>& script,
+           std::vector<Pose2>* truth = nullptr) {
   for (const auto& seg : script) {
     while (sim->time() < seg.until - 1e-9) {
       sim->command(seg.v, seg.w);

@@ -54,7 +54,8 @@ class WorldFile : public ::testing::Test {
     std::string tmpl = (fs::temp_directory_path() / "whereami_world_XXXXXX").string();
     ASSERT_NE(mkdtemp(tmpl.data()), nullptr);
     dir_ = tmpl;
-    std::ofstream(dir_ / "m.pgm", std::ios::binary) << "P5\n2 2\n255\n" << std::string("\0\xfe\xfe\xfe", 4);
+    std::ofstream(dir_ / "m.pgm", std::ios::binary) << "P5\n2 2\n255\n"
+                                                    << std::string("\0\xfe\xfe\xfe", 4);
     std::ofstream(dir_ / "m.yaml") << "image: m.pgm\nresolution: 0.5\norigin: [0, 0, 0]\n"
                                       "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
   }
@@ -77,11 +78,11 @@ class WorldFile : public ::testing::Test {
 };
 
 TEST_F(WorldFile, FullWorld) {
-  const World w = loadWorld(write(
-      "map: m.yaml\nwall_height: 0.8\nspawn: [0.5, 0.25, 1.0]\nsolids:\n"
-      "  - name: crate\n    box: [0.4, 0.2, 0.3]\n    at: [1.0, 2.0, 0.5]\n"
-      "    colour: [1, 0, 0]\n"
-      "  - name: post\n    cylinder: [0.1, 1.2]\n    at: [3, 4]\n    landmark: true\n"));
+  const World w = loadWorld(
+      write("map: m.yaml\nwall_height: 0.8\nspawn: [0.5, 0.25, 1.0]\nsolids:\n"
+            "  - name: crate\n    box: [0.4, 0.2, 0.3]\n    at: [1.0, 2.0, 0.5]\n"
+            "    colour: [1, 0, 0]\n"
+            "  - name: post\n    cylinder: [0.1, 1.2]\n    at: [3, 4]\n    landmark: true\n"));
   EXPECT_DOUBLE_EQ(w.wall_height, 0.8);
   EXPECT_DOUBLE_EQ(w.spawn.yaw, 1.0);
   ASSERT_EQ(w.solids.size(), 2u);

@@ -1,0 +1,26 @@
+<!-- The benchmark robot of the "Where Am I" study in a world. docs/launch.md lists the args. -->
+<launch>
+  <arg name="world" default="$(find whereami)/worlds/arena.yaml"/>
+  <arg name="localiser" default="none"/>
+  <arg name="navigation" default="false"/>
+  <arg name="rviz" default="false"/>
+  <arg name="headless" default="false"/>
+  <arg name="seed" default="1"/>
+  <arg name="real_time_factor" default="1.0"/>
+  <arg name="x" default=""/>
+  <arg name="y" default=""/>
+  <arg name="yaw" default=""/>
+  <include file="$(find whereami)/launch/robot.launch.xml">
+    <arg name="robot" value="benchmark"/>
+    <arg name="world" value="$(arg world)"/>
+    <arg name="localiser" value="$(arg localiser)"/>
+    <arg name="navigation" value="$(arg navigation)"/>
+    <arg name="rviz" value="$(arg rviz)"/>
+    <arg name="headless" value="$(arg headless)"/>
+    <arg name="seed" value="$(arg seed)"/>
+    <arg name="real_time_factor" value="$(arg real_time_factor)"/>
+    <arg name="x" value="$(arg x)"/>
+    <arg name="y" value="$(arg y)"/>
+    <arg name="yaw" value="$(arg yaw)"/>
+  </include>
+</launch>
