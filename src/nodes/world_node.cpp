@@ -54,8 +54,9 @@ class WorldNode {
 
   /// Reads everything; on bad input prints one line and returns false.
   bool init() {
-    std::string urdf;
-    if (!nh_.getParam("robot_description", urdf)) {
+    std::string urdf, key;
+    // Like robot_state_publisher, look for robot_description up the namespace tree.
+    if (!nh_.searchParam("robot_description", key) || !nh_.getParam(key, urdf)) {
       return fail("robot_description", "parameter not set (load the robot's URDF into it)");
     }
     std::string world_path;
