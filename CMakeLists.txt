@@ -90,12 +90,24 @@ endfunction()
 whereami_node(map_server src/nodes/map_server_node.cpp)
 whereami_node(world src/nodes/world_node.cpp)
 
+# Google Benchmark harness of the hot paths (scripts/whereami bench runs it).
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(bench_world bench/bench_world.cpp)
+  target_link_libraries(bench_world whereami_core benchmark::benchmark)
+  target_compile_definitions(bench_world PRIVATE WHEREAMI_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  target_compile_options(bench_world PRIVATE ${WHEREAMI_WARNINGS})
+  install(TARGETS bench_world RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+endif()
+
 install(DIRECTORY maps config launch worlds urdf
   DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}
   OPTIONAL)
 catkin_install_python(PROGRAMS
   scripts/generate_maps.py
   scripts/map_snapshot.py
+  scripts/demo_tour.py
+  scripts/screenshot.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # ---------------------------------------------------------------------------
