@@ -34,6 +34,12 @@ class ProjectLint(unittest.TestCase):
                            universal_newlines=True)
         self.assertEqual(p.returncode, 0, p.stdout)
 
+    def test_generated_urdfs_match_their_generator(self):
+        p = subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "generate_urdf.py"),
+                            "--check"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                           universal_newlines=True)
+        self.assertEqual(p.returncode, 0, p.stdout)
+
     def test_core_does_not_include_ros(self):
         ros_include = re.compile(r'#\s*include\s*[<"](ros/|tf2|nav_msgs|sensor_msgs|geometry_msgs|'
                                  r'std_msgs|catkin|whereami/ros/)')
