@@ -140,6 +140,7 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/ros/world.test ARGS robot:=benchmark)
   add_rostest(test/ros/world.test ARGS robot:=alternative)
   add_rostest(test/ros/world_repeat.test)
+  add_rostest(test/ros/screenshot.test)
 
   catkin_add_nosetests(test/lint)
 endif()

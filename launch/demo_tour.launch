@@ -6,7 +6,7 @@
   <include file="$(find whereami)/launch/robot.launch.xml">
     <arg name="robot" value="$(arg robot)"/>
     <arg name="localiser" value="truth"/>
-    <arg name="real_time_factor" value="5.0"/>
+    <arg name="real_time_factor" value="2.0"/>
     <arg name="seed" value="$(arg seed)"/>
   </include>
   <node pkg="whereami" type="demo_tour.py" name="demo_tour" output="screen" required="true"
