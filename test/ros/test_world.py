@@ -160,7 +160,12 @@ class WorldTest(unittest.TestCase):
         self.assertEqual(c.touching, "wall")
 
     def test_4_teleport_moves_ground_truth_not_odometry(self):
-        odom_before = pose_of(self.odom.latest())
+        # The wheels must be at rest first, or odometry still moves while they spin down.
+        self.cmd.publish(Twist())
+        at_rest = self.odom.wait_for(
+            lambda m: m[-1].twist.twist.linear.x == 0.0 and m[-1].twist.twist.angular.z == 0.0,
+            "the wheels at rest")
+        odom_before = pose_of(at_rest)
         self.assertTrue(self.teleport(Pose2D(1.5, 3.5, 0.5)).success)
         truth = self.truth.wait_for(
             lambda m: math.hypot(pose_of(m[-1])[0] - 1.5, pose_of(m[-1])[1] - 3.5) < 1e-6,
