@@ -52,6 +52,12 @@ set_target_properties(whereami_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # ---------------------------------------------------------------------------
 # ROS 1 side: conversions and thin nodes.
 # ---------------------------------------------------------------------------
+# catkin snapshots the devel space's environment when it is configured, and puts the devel
+# Python path (our generated messages) on PYTHONPATH only if that folder exists by then. Make
+# it exist, so even the very first build's tests can import whereami.msg.
+if(CATKIN_DEVEL_PREFIX)
+  file(MAKE_DIRECTORY "${CATKIN_DEVEL_PREFIX}/lib/python3/dist-packages")
+endif()
 find_package(catkin REQUIRED COMPONENTS
   roscpp
   std_msgs
