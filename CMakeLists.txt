@@ -57,6 +57,8 @@ set_target_properties(whereami_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # it exist, so even the very first build's tests can import whereami.msg.
 if(CATKIN_DEVEL_PREFIX)
   file(MAKE_DIRECTORY "${CATKIN_DEVEL_PREFIX}/lib/python3/dist-packages")
+else()
+  file(MAKE_DIRECTORY "${CMAKE_BINARY_DIR}/devel/lib/python3/dist-packages")  # catkin's default
 endif()
 find_package(catkin REQUIRED COMPONENTS
   roscpp
