@@ -14,15 +14,10 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "whereami/util/path.hpp"
+
 namespace whereami::map {
 namespace {
-
-std::string directoryOf(const std::string& path) {
-  const auto slash = path.find_last_of('/');
-  if (slash == std::string::npos) return ".";
-  if (slash == 0) return "/";
-  return path.substr(0, slash);
-}
 
 bool isRegularFile(const std::string& path) {
   struct stat st {};
@@ -128,8 +123,7 @@ MapMetadata readMapYaml(const std::string& yaml_path) {
   if (!doc.IsMap()) throw MapError(yaml_path, "expected a YAML mapping of map_server fields");
   // A whereami world file names its map: follow it, so one file serves world and map nodes.
   if (!doc["image"] && doc["map"] && doc["map"].IsScalar()) {
-    std::string map_path = doc["map"].Scalar();
-    if (!map_path.empty() && map_path[0] != '/') map_path = directoryOf(yaml_path) + "/" + map_path;
+    const std::string map_path = util::resolveNextTo(yaml_path, doc["map"].Scalar());
     if (map_path == yaml_path) throw MapError(yaml_path, "world file names itself as its map");
     return readMapYaml(map_path);
   }
@@ -139,8 +133,7 @@ MapMetadata readMapYaml(const std::string& yaml_path) {
   if (!image.IsScalar() || image.Scalar().empty()) {
     throw MapError(yaml_path, "'image' must be a file name");
   }
-  meta.image_path = image.Scalar();
-  if (meta.image_path[0] != '/') meta.image_path = directoryOf(yaml_path) + "/" + meta.image_path;
+  meta.image_path = util::resolveNextTo(yaml_path, image.Scalar());
 
   meta.resolution = readNumber(requireField(doc, "resolution", yaml_path), "resolution", yaml_path);
 

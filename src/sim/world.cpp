@@ -8,15 +8,10 @@
 #include <sstream>
 
 #include "whereami/map/map_loader.hpp"
+#include "whereami/util/path.hpp"
 
 namespace whereami::sim {
 namespace {
-
-std::string directoryOf(const std::string& path) {
-  const auto slash = path.find_last_of('/');
-  if (slash == std::string::npos) return ".";
-  return slash == 0 ? "/" : path.substr(0, slash);
-}
 
 std::vector<double> numbers(const YAML::Node& node, std::size_t min_count, std::size_t max_count,
                             const std::string& what, const std::string& file) {
@@ -103,7 +98,7 @@ World loadWorld(const std::string& path) {
     if (!doc["map"]) throw WorldError(path, "missing field 'map' (the map_server YAML)");
     world.map_yaml = doc["map"].as<std::string>();
     if (world.map_yaml.empty()) throw WorldError(path, "'map' is empty");
-    if (world.map_yaml[0] != '/') world.map_yaml = directoryOf(path) + "/" + world.map_yaml;
+    world.map_yaml = util::resolveNextTo(path, world.map_yaml);
     if (doc["wall_height"]) {
       world.wall_height = doc["wall_height"].as<double>();
       if (!(world.wall_height > 0.0)) throw WorldError(path, "'wall_height' must be positive");
