@@ -30,6 +30,7 @@ pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 
 add_library(whereami_core STATIC
+  src/util/yaml_file.cpp
   src/map/occupancy_grid.cpp
   src/map/map_loader.cpp
   src/sim/robot_model.cpp

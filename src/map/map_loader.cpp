@@ -8,13 +8,13 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
-#include <fstream>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
 #include "whereami/util/path.hpp"
+#include "whereami/util/yaml_file.hpp"
 
 namespace whereami::map {
 namespace {
@@ -102,25 +102,12 @@ void validate(const MapMetadata& meta, const std::string& source) {
 }
 
 MapMetadata readMapYaml(const std::string& yaml_path) {
-  {
-    std::ifstream probe(yaml_path);
-    if (!probe) {
-      const int err = errno;
-      throw MapError(yaml_path, std::string("cannot open map file (") + std::strerror(err) + ")");
-    }
-  }
-  if (!isRegularFile(yaml_path)) throw MapError(yaml_path, "not a regular file");
-
   YAML::Node doc;
   try {
-    doc = YAML::LoadFile(yaml_path);
-  } catch (const YAML::ParserException& e) {
-    throw MapError(yaml_path,
-                   "YAML does not parse: line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
-  } catch (const YAML::Exception& e) {
-    throw MapError(yaml_path, std::string("cannot read YAML: ") + e.what());
+    doc = util::readYamlMapping(yaml_path, "map file");
+  } catch (const util::YamlFileProblem& e) {
+    throw MapError(yaml_path, e.what());
   }
-  if (!doc.IsMap()) throw MapError(yaml_path, "expected a YAML mapping of map_server fields");
   // A whereami world file names its map: follow it, so one file serves world and map nodes.
   if (!doc["image"] && doc["map"] && doc["map"].IsScalar()) {
     const std::string map_path = util::resolveNextTo(yaml_path, doc["map"].Scalar());

@@ -4,11 +4,11 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
-#include <fstream>
 #include <sstream>
 
 #include "whereami/map/map_loader.hpp"
 #include "whereami/util/path.hpp"
+#include "whereami/util/yaml_file.hpp"
 
 namespace whereami::sim {
 namespace {
@@ -74,18 +74,12 @@ Solid solidOf(const YAML::Node& node, std::size_t index, const std::string& file
 }  // namespace
 
 World loadWorld(const std::string& path) {
-  {
-    std::ifstream probe(path);
-    if (!probe) throw WorldError(path, "cannot open world file");
-  }
   YAML::Node doc;
   try {
-    doc = YAML::LoadFile(path);
-  } catch (const YAML::ParserException& e) {
-    throw WorldError(path,
-                     "YAML does not parse: line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
+    doc = util::readYamlMapping(path, "world file");
+  } catch (const util::YamlFileProblem& e) {
+    throw WorldError(path, e.what());
   }
-  if (!doc.IsMap()) throw WorldError(path, "expected a YAML mapping");
 
   World world;
   world.source = path;
