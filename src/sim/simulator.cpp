@@ -53,9 +53,7 @@ Simulator::Simulator(const Scene& scene, const RobotModel& robot, const Simulato
 }
 
 void Simulator::seedStreams() {
-  std::seed_seq laser_seed{params_.seed, std::uint64_t{1}};
   std::seed_seq odom_seed{params_.seed, std::uint64_t{2}};
-  laser_rng_.seed(laser_seed);
   odom_rng_.seed(odom_seed);
 }
 
@@ -100,7 +98,11 @@ Eigen::Isometry3d Simulator::planar(const geometry::Pose2& p) {
 }
 
 void Simulator::scan(std::vector<float>* ranges) {
-  simulateScan(physics_, params_.laser, laserInMap(), laser_rng_, ranges);
+  // The noise of a scan depends on the seed and the step it is taken at only, so scans that
+  // are skipped (nobody subscribed) never shift the noise of later ones.
+  std::seed_seq seed{params_.seed, std::uint64_t{1}, steps_};
+  std::mt19937_64 rng(seed);
+  simulateScan(physics_, params_.laser, laserInMap(), rng, ranges);
 }
 
 Eigen::Isometry3d Simulator::laserInMap() const {

@@ -60,14 +60,16 @@ class Simulator {
   double leftWheelSpeed() const { return drive_.leftSpeed(); }
   double rightWheelSpeed() const { return drive_.rightSpeed(); }
 
-  /// A laser scan at the current time.
+  /// A laser scan at the current time. Its noise is a function of the seed and the current
+  /// step alone: taking or skipping other scans does not change it.
   void scan(std::vector<float>* ranges);
   Eigen::Isometry3d laserInMap() const;
   Eigen::Isometry3d cameraInMap() const;
 
   /// Move the robot (not its odometry) to `pose`, at rest: the kidnapped robot.
   void teleport(const geometry::Pose2& pose);
-  /// Back to the spawn pose at rest, odometry zeroed, random streams and counters restarted.
+  /// Back to the spawn pose at rest, odometry zeroed, its noise stream and the counters
+  /// restarted.
   /// Time keeps running forward (so sim time never jumps back).
   void reset();
 
@@ -88,7 +90,7 @@ class Simulator {
   Physics physics_;
   DiffDrive drive_;
   WheelOdometry odometry_;
-  std::mt19937_64 laser_rng_, odom_rng_;
+  std::mt19937_64 odom_rng_;
   std::uint64_t steps_ = 0;
   std::uint64_t last_command_step_ = 0;
   std::uint64_t odom_every_, laser_every_, camera_every_;

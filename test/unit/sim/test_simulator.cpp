@@ -109,6 +109,34 @@ TEST(Simulator, SameSeedSameRunDifferentSeedDifferentNoise) {
   EXPECT_NE(o1.x, o3.x);  // another seed, other noise
 }
 
+TEST(Simulator, SkippedScansDoNotShiftTheNoiseOfLaterOnes) {
+  SimulatorParams p;  // laser noise on
+  Simulator every(wallAtTwo(), shippedRobot("benchmark"), p, Pose2{});
+  Simulator last_only(wallAtTwo(), shippedRobot("benchmark"), p, Pose2{});
+  std::vector<float> a, b;
+  for (int i = 0; i < 500; ++i) {
+    if (every.step() & Simulator::kLaser) every.scan(&a);
+    last_only.step();
+  }
+  last_only.scan(&b);
+  ASSERT_EQ(a.size(), b.size());
+  int finite = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (std::isfinite(a[i])) {
+      ++finite;
+      EXPECT_EQ(a[i], b[i]) << i;
+    }
+  }
+  EXPECT_GT(finite, 10);
+  // and the noise is there: a later scan of the same still scene differs
+  every.step();
+  every.scan(&b);
+  bool differs = false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    differs = differs || (std::isfinite(a[i]) && a[i] != b[i]);
+  EXPECT_TRUE(differs);
+}
+
 TEST(Simulator, TeleportMovesGroundTruthNotOdometry) {
   Simulator sim(openSpace(), shippedRobot("benchmark"), quiet(), Pose2{});
   drive(&sim, {{1.0, 0.3, 0.0}});
