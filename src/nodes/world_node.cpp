@@ -153,10 +153,10 @@ class WorldNode {
     reset_srv_ = pnh_.advertiseService("reset_world", &WorldNode::onReset, this);
     publishContacts();
     ROS_INFO(
-        "world: %s robot '%s' in %s (%zu solids), spawn (%.2f, %.2f, %.2f), seed %llu, "
+        "world: robot '%s' in %s (%zu solids), spawn (%.2f, %.2f, %.2f), seed %llu, "
         "real_time_factor %g",
-        robot.name.c_str(), robot.name.c_str(), world_path.c_str(), scene_.solids.size(), spawn.x,
-        spawn.y, spawn.yaw, static_cast<unsigned long long>(p.seed), real_time_factor_);
+        robot.name.c_str(), world_path.c_str(), scene_.solids.size(), spawn.x, spawn.y, spawn.yaw,
+        static_cast<unsigned long long>(p.seed), real_time_factor_);
     return true;
   }
 
