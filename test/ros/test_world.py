@@ -178,12 +178,18 @@ class WorldTest(unittest.TestCase):
         self.assertFalse(bad.success)
 
     def test_5_reset_returns_to_spawn(self):
+        # The reset publishes one contacts message of its own; it may arrive after the
+        # ground truth and odometry that follow it, so wait for it rather than take the latest.
+        with self.contacts.cond:
+            n_before = len(self.contacts.msgs)
         self.reset()
         self.truth.wait_for(lambda m: math.hypot(pose_of(m[-1])[0] + 1.5,
                                                  pose_of(m[-1])[1] + 1.0) < 1e-6, "the spawn")
         o = self.odom.wait_for(lambda m: math.hypot(*pose_of(m[-1])[:2]) < 1e-6, "odom at zero")
         self.assertAlmostEqual(pose_of(o)[2], 0.0, places=6)
-        self.assertEqual(self.contacts.latest().collisions, 0)
+        self.contacts.wait_for(lambda m: len(m) > n_before, "the reset's contacts message")
+        self.assertEqual(self.contacts.msgs[n_before].collisions, 0,
+                         "the reset clears the collision count")
 
     def test_6_bad_world_exits_with_one_line(self):
         binary = roslib.packages.find_node("whereami", "world")[0]
