@@ -1,0 +1,126 @@
+#include "whereami/mcl/likelihood_map.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+
+namespace whereami::mcl {
+
+namespace {
+
+// Exact Euclidean distance (in cells) from every cell to the nearest cell where `is_target`,
+// by OpenCV's precise distance transform. With no target cell at all every distance is large.
+std::vector<float> distanceTo(int width, int height, const std::vector<uint8_t>& is_target) {
+  cv::Mat src(height, width, CV_8U);
+  for (int cy = 0; cy < height; ++cy) {
+    auto* row = src.ptr<uint8_t>(cy);
+    for (int cx = 0; cx < width; ++cx) {
+      row[cx] = is_target[static_cast<std::size_t>(cy) * width + cx] ? 0 : 255;
+    }
+  }
+  cv::Mat dist;
+  cv::distanceTransform(src, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
+  std::vector<float> out(static_cast<std::size_t>(width) * height);
+  for (int cy = 0; cy < height; ++cy) {
+    const float* row = dist.ptr<float>(cy);
+    std::copy(row, row + width, out.begin() + static_cast<std::ptrdiff_t>(cy) * width);
+  }
+  return out;
+}
+
+}  // namespace
+
+LikelihoodMap::LikelihoodMap(const map::OccupancyGrid& grid) {
+  if (grid.empty() || grid.width() <= 0 || grid.height() <= 0) {
+    throw std::invalid_argument("the map is empty");
+  }
+  if (!(grid.resolution() > 0.0) || !std::isfinite(grid.resolution())) {
+    throw std::invalid_argument("the map's resolution is not a positive number");
+  }
+  width_ = grid.width();
+  height_ = grid.height();
+  resolution_ = grid.resolution();
+  origin_ = grid.origin();
+  origin_inverse_ = origin_.inverse();
+
+  const std::size_t n = static_cast<std::size_t>(width_) * height_;
+  std::vector<uint8_t> occupied(n), not_free(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const int8_t v = grid.data()[i];
+    const bool free = v >= 0 && v < kFreeBelow;
+    occupied[i] = v >= kOccupiedFrom;
+    not_free[i] = !free;
+    if (free) free_cells_.push_back(static_cast<std::uint32_t>(i));
+  }
+  obstacle_distance_ = distanceTo(width_, height_, occupied);
+  for (auto& d : obstacle_distance_) d = static_cast<float>(d * resolution_);
+  free_distance_ = distanceTo(width_, height_, not_free);
+}
+
+float LikelihoodMap::obstacleDistanceAt(double x, double y) const {
+  double gx, gy;
+  toGrid(x, y, &gx, &gy);
+  return obstacleDistance(static_cast<int>(std::floor(gx)), static_cast<int>(std::floor(gy)));
+}
+
+bool LikelihoodMap::contains(double x, double y) const {
+  double gx, gy;
+  toGrid(x, y, &gx, &gy);
+  return gx >= 0.0 && gy >= 0.0 && gx < width_ && gy < height_;
+}
+
+bool LikelihoodMap::isFreeAt(double x, double y) const {
+  double gx, gy;
+  toGrid(x, y, &gx, &gy);
+  if (!(gx >= 0.0 && gy >= 0.0 && gx < width_ && gy < height_)) return false;
+  return isFree(static_cast<int>(gx), static_cast<int>(gy));
+}
+
+double LikelihoodMap::castRay(double x, double y, double yaw, double max_range) const {
+  double px, py;
+  toGrid(x, y, &px, &py);
+  const double a = toGridYaw(yaw);
+  const double dx = std::cos(a), dy = std::sin(a);
+  const double t_max = max_range / resolution_;  // cells
+  double t = 0.0;
+  // Leaping by the distance to the nearest non-free cell minus the worst case of the point's
+  // offset in its cell and that cell's half extent (sqrt 2 cells) never skips a non-free cell;
+  // near obstacles the ray walks cell boundary to cell boundary (Amanatides & Woo).
+  constexpr double kSafety = 1.5;
+  while (t < t_max) {
+    const double qx = px + t * dx, qy = py + t * dy;
+    const int cx = static_cast<int>(std::floor(qx)), cy = static_cast<int>(std::floor(qy));
+    if (cx < 0 || cy < 0 || cx >= width_ || cy >= height_) break;
+    const float d = free_distance_[index(cx, cy)];
+    if (d <= 0.0f) break;
+    if (d > 2.0f) {
+      t += d - kSafety;
+      continue;
+    }
+    // Step to the next cell boundary along the ray.
+    const double tx = dx > 0.0   ? (cx + 1 - qx) / dx
+                      : dx < 0.0 ? (qx - cx) / -dx
+                                 : INFINITY;
+    const double ty = dy > 0.0   ? (cy + 1 - qy) / dy
+                      : dy < 0.0 ? (qy - cy) / -dy
+                                 : INFINITY;
+    t += std::max(std::min(tx, ty), 0.0) + 1e-9;
+  }
+  return std::min(t, t_max) * resolution_;
+}
+
+geometry::Pose2 LikelihoodMap::sampleFreePose(Rng& rng) const {
+  std::uniform_int_distribution<std::size_t> pick(0, free_cells_.size() - 1);
+  const std::uint32_t i = free_cells_[pick(rng)];
+  const int cx = static_cast<int>(i % static_cast<std::uint32_t>(width_));
+  const int cy = static_cast<int>(i / static_cast<std::uint32_t>(width_));
+  const double gx = (cx + uniform(rng, 0.0, 1.0)) * resolution_;
+  const double gy = (cy + uniform(rng, 0.0, 1.0)) * resolution_;
+  geometry::Pose2 p;
+  origin_.transformPoint(gx, gy, &p.x, &p.y);
+  p.yaw = geometry::normalizeAngle(uniform(rng, -M_PI, M_PI));
+  return p;
+}
+
+}  // namespace whereami::mcl

@@ -1,0 +1,229 @@
+#include "whereami/mcl/mcl.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace whereami::mcl {
+
+using geometry::normalizeAngle;
+using geometry::Pose2;
+
+void validate(const MclParams& p) {
+  const FilterParams& f = p.filter;
+  if (f.kld.min_particles < 1) throw std::invalid_argument("min_particles must be >= 1");
+  if (f.kld.max_particles < f.kld.min_particles) {
+    throw std::invalid_argument("max_particles must be >= min_particles");
+  }
+  if (!(f.kld.epsilon > 0.0) || !std::isfinite(f.kld.epsilon)) {
+    throw std::invalid_argument("kld_err must be a finite number > 0");
+  }
+  kldQuantile(f.kld.z);  // throws for a bad kld_z
+  for (double b : {f.kld.bins.x, f.kld.bins.y, f.kld.bins.yaw}) {
+    if (!(b > 0.0) || !std::isfinite(b)) throw std::invalid_argument("kld bin sizes must be > 0");
+  }
+  if (!(f.update_min_d >= 0.0)) throw std::invalid_argument("update_min_d must be >= 0");
+  if (!(f.update_min_a >= 0.0)) throw std::invalid_argument("update_min_a must be >= 0");
+  if (f.resample_interval < 1) throw std::invalid_argument("resample_interval must be >= 1");
+  if (!(f.recovery_alpha_slow >= 0.0 && f.recovery_alpha_slow <= 1.0)) {
+    throw std::invalid_argument("recovery_alpha_slow must be in [0, 1]");
+  }
+  if (!(f.recovery_alpha_fast >= 0.0 && f.recovery_alpha_fast <= 1.0)) {
+    throw std::invalid_argument("recovery_alpha_fast must be in [0, 1]");
+  }
+  if (f.recovery_alpha_slow > 0.0 && f.recovery_alpha_fast > 0.0 &&
+      f.recovery_alpha_fast <= f.recovery_alpha_slow) {
+    throw std::invalid_argument("recovery_alpha_fast must be larger than recovery_alpha_slow");
+  }
+  if (!(f.converged_min_weight >= 0.0 && f.converged_min_weight <= 1.0)) {
+    throw std::invalid_argument("converged_min_weight must be in [0, 1]");
+  }
+  if (!(f.converged_max_xy_stddev > 0.0) || !(f.converged_max_yaw_stddev > 0.0)) {
+    throw std::invalid_argument("converged_max_xy_stddev and converged_max_yaw_stddev must be > 0");
+  }
+  validate(p.motion);
+  validate(p.laser);
+}
+
+Mcl::Mcl(const MclParams& params, std::uint64_t seed)
+    : params_(params), rng_(seed), sensor_(params.laser, nullptr) {
+  validate(params_);
+}
+
+void Mcl::setParams(const MclParams& params) {
+  validate(params);
+  sensor_.setParams(params.laser);
+  params_ = params;
+}
+
+void Mcl::setMap(const map::OccupancyGrid& grid) {
+  auto m = std::make_unique<LikelihoodMap>(grid);
+  if (m->freeCellCount() == 0) throw std::invalid_argument("the map has no free cell");
+  map_ = std::move(m);
+  sensor_.setMap(map_.get());
+}
+
+void Mcl::resetRecovery() {
+  have_averages_ = false;
+  w_slow_ = w_fast_ = 0.0;
+  first_update_pending_ = true;
+  updates_since_resample_ = 0;
+}
+
+bool Mcl::initialise(const Pose2& mean, const Eigen::Matrix3d& cov, std::string* why) {
+  auto fail = [&](const std::string& reason) {
+    if (why) *why = reason;
+    return false;
+  };
+  if (!std::isfinite(mean.x) || !std::isfinite(mean.y) || !std::isfinite(mean.yaw)) {
+    return fail("the pose is not finite");
+  }
+  if (!cov.allFinite()) return fail("the covariance has a non-finite entry");
+  if ((cov - cov.transpose()).cwiseAbs().maxCoeff() > 1e-9 * std::max(1.0, cov.cwiseAbs().maxCoeff())) {
+    return fail("the covariance is not symmetric");
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  if (eig.eigenvalues().minCoeff() < -1e-12) {
+    return fail("the covariance is not positive semi-definite (an eigenvalue is negative)");
+  }
+  if (map_ && !map_->contains(mean.x, mean.y)) return fail("the pose is outside the map");
+  const Eigen::Matrix3d root =
+      eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
+  const std::size_t n = params_.filter.kld.max_particles;
+  particles_.resize(n);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d z(normal(rng_), normal(rng_), normal(rng_));
+    const Eigen::Vector3d d = root * z;
+    particles_.set(i, {mean.x + d.x(), mean.y + d.y(), normalizeAngle(mean.yaw + d.z())}, 0.0);
+  }
+  particles_.setUniformWeights();
+  resetRecovery();
+  refreshEstimate();
+  return true;
+}
+
+void Mcl::globalLocalisation() {
+  if (!map_) throw std::logic_error("globalLocalisation needs a map");
+  std::size_t n = params_.filter.global_particles;
+  if (n == 0) n = params_.filter.kld.max_particles;
+  particles_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) particles_.set(i, map_->sampleFreePose(rng_), 0.0);
+  particles_.setUniformWeights();
+  resetRecovery();
+  refreshEstimate();
+}
+
+double Mcl::injectionProbability() const {
+  const FilterParams& f = params_.filter;
+  if (!have_averages_ || f.recovery_alpha_slow <= 0.0 || f.recovery_alpha_fast <= 0.0) return 0.0;
+  if (!(w_slow_ > 0.0)) return 0.0;
+  return std::max(0.0, 1.0 - w_fast_ / w_slow_);
+}
+
+UpdateResult Mcl::update(const Pose2& odom_pose, const PlanarScan& scan, bool force) {
+  UpdateResult result;
+  if (!map_ || particles_.empty()) return result;
+  if (!have_odom_) {
+    last_odom_ = odom_pose;
+    have_odom_ = true;
+  }
+  const double moved = std::hypot(odom_pose.x - last_odom_.x, odom_pose.y - last_odom_.y);
+  const double turned = std::fabs(normalizeAngle(odom_pose.yaw - last_odom_.yaw));
+  const FilterParams& f = params_.filter;
+  const bool due = moved >= f.update_min_d || turned >= f.update_min_a;
+  if (!due && !force && !first_update_pending_) return result;
+
+  if (moved > 0.0 || turned > 0.0) sampleMotion(params_.motion, last_odom_, odom_pose, &particles_, rng_);
+  last_odom_ = odom_pose;
+
+  // A scan with no beam the model can use carries no evidence: motion only.
+  const std::size_t usable = params_.laser.type == LaserModelType::kBeam
+                                 ? scan.range.size()
+                                 : scan.range.size() - scan.maxReadings();
+  if (usable == 0) {
+    refreshEstimate();
+    return result;
+  }
+  first_update_pending_ = false;
+  result.updated = true;
+
+  bool log_domain = false;
+  sensor_.evaluate(scan, particles_, estimate_.converged, &likelihood_, &log_domain);
+  const std::size_t n = particles_.size();
+  // The average measurement likelihood under the predicted belief, per beam, as the
+  // recovery statistic: independent of the particle count and of how many beams came back.
+  double per_beam = 0.0;
+  if (log_domain) {
+    const double lmax = *std::max_element(likelihood_.begin(), likelihood_.end());
+    double s = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      particles_.weight[i] *= std::exp(likelihood_[i] - lmax);
+      s += particles_.weight[i];
+    }
+    per_beam = std::exp((lmax + std::log(s)) / static_cast<double>(usable));
+  } else {
+    double s = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      s += particles_.weight[i] * (likelihood_[i] - 1.0);
+      particles_.weight[i] *= likelihood_[i];
+    }
+    per_beam = s / static_cast<double>(usable);
+  }
+  const double total = particles_.normalise();
+  result.w_avg = per_beam;
+  if (total > 0.0 && std::isfinite(per_beam) && per_beam > 0.0) {
+    if (!have_averages_) {
+      w_slow_ = w_fast_ = per_beam;
+      have_averages_ = true;
+    } else {
+      w_slow_ += f.recovery_alpha_slow * (per_beam - w_slow_);
+      w_fast_ += f.recovery_alpha_fast * (per_beam - w_fast_);
+    }
+  }
+
+  if (++updates_since_resample_ >= f.resample_interval) {
+    updates_since_resample_ = 0;
+    if (!f.selective_resampling ||
+        particles_.effectiveSampleSize() < 0.5 * static_cast<double>(particles_.size())) {
+      resample(&result);
+    }
+  }
+  refreshEstimate();
+  return result;
+}
+
+void Mcl::resample(UpdateResult* result) {
+  const std::size_t n = kldSampleCount(particles_, params_.filter.kld, rng_, &bins_);
+  const double p = injectionProbability();
+  std::size_t random = 0;
+  if (p > 0.0) random = std::binomial_distribution<std::size_t>(n, std::min(p, 1.0))(rng_);
+  systematicResample(particles_, n - random, rng_, &scratch_);
+  scratch_.resize(n);
+  for (std::size_t i = n - random; i < n; ++i) scratch_.set(i, map_->sampleFreePose(rng_), 0.0);
+  scratch_.setUniformWeights();
+  std::swap(particles_, scratch_);
+  result->resampled = true;
+  result->injected = random;
+}
+
+void Mcl::refreshEstimate() {
+  clusters_ = clusterParticles(particles_, params_.filter.kld.bins, &bins_);
+  estimate_ = Estimate{};
+  if (clusters_.empty()) return;
+  const Cluster& best = clusters_.front();
+  estimate_.valid = true;
+  estimate_.pose = best.mean;
+  estimate_.covariance = best.covariance;
+  estimate_.weight = best.weight;
+  estimate_.clusters = clusters_.size();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> xy(best.covariance.topLeftCorner<2, 2>());
+  const double xy_sd = std::sqrt(std::max(0.0, xy.eigenvalues().maxCoeff()));
+  const double yaw_sd = std::sqrt(std::max(0.0, best.covariance(2, 2)));
+  const FilterParams& f = params_.filter;
+  estimate_.converged = best.weight >= f.converged_min_weight &&
+                        xy_sd <= f.converged_max_xy_stddev && yaw_sd <= f.converged_max_yaw_stddev;
+}
+
+}  // namespace whereami::mcl

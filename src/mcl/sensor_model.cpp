@@ -1,0 +1,274 @@
+#include "whereami/mcl/sensor_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace whereami::mcl {
+
+bool parseLaserModelType(const std::string& name, LaserModelType* type) {
+  if (name == "beam") *type = LaserModelType::kBeam;
+  else if (name == "likelihood_field") *type = LaserModelType::kLikelihoodField;
+  else if (name == "likelihood_field_prob") *type = LaserModelType::kLikelihoodFieldProb;
+  else return false;
+  return true;
+}
+
+std::string toString(LaserModelType type) {
+  switch (type) {
+    case LaserModelType::kBeam: return "beam";
+    case LaserModelType::kLikelihoodField: return "likelihood_field";
+    case LaserModelType::kLikelihoodFieldProb: return "likelihood_field_prob";
+  }
+  return "?";
+}
+
+void validate(const LaserModelParams& p) {
+  auto nonneg = [](double v, const char* name) {
+    if (!(v >= 0.0) || !std::isfinite(v)) {
+      throw std::invalid_argument(std::string(name) + " must be a finite number >= 0");
+    }
+  };
+  auto positive = [](double v, const char* name) {
+    if (!(v > 0.0) || !std::isfinite(v)) {
+      throw std::invalid_argument(std::string(name) + " must be a finite number > 0");
+    }
+  };
+  nonneg(p.z_hit, "laser_z_hit");
+  nonneg(p.z_short, "laser_z_short");
+  nonneg(p.z_max, "laser_z_max");
+  nonneg(p.z_rand, "laser_z_rand");
+  positive(p.sigma_hit, "laser_sigma_hit");
+  positive(p.lambda_short, "laser_lambda_short");
+  positive(p.likelihood_max_dist, "laser_likelihood_max_dist");
+  nonneg(p.beam_skip_distance, "beam_skip_distance");
+  if (!(p.beam_skip_threshold >= 0.0 && p.beam_skip_threshold <= 1.0)) {
+    throw std::invalid_argument("beam_skip_threshold must be in [0, 1]");
+  }
+  if (!(p.beam_skip_error_threshold >= 0.0 && p.beam_skip_error_threshold <= 1.0)) {
+    throw std::invalid_argument("beam_skip_error_threshold must be in [0, 1]");
+  }
+  if (p.z_hit + p.z_short + p.z_max + p.z_rand <= 0.0) {
+    throw std::invalid_argument("laser_z_hit + laser_z_short + laser_z_max + laser_z_rand must be > 0");
+  }
+}
+
+std::size_t PlanarScan::maxReadings() const {
+  return static_cast<std::size_t>(
+      std::count_if(range.begin(), range.end(), [&](double r) { return r >= range_max; }));
+}
+
+PlanarScan buildPlanarScan(const std::vector<float>& ranges, double angle_min, double increment,
+                           double x, double y, double yaw, bool flipped,
+                           const ScanBuildParams& params, std::size_t* dropped) {
+  PlanarScan scan;
+  scan.origin_x = x;
+  scan.origin_y = y;
+  scan.range_max = params.range_max;
+  const std::size_t n = ranges.size();
+  std::size_t step = 1;
+  if (params.max_beams > 1 && n > 1) {
+    step = std::max<std::size_t>(1, (n - 1) / static_cast<std::size_t>(params.max_beams - 1));
+  }
+  std::size_t bad = 0;
+  scan.range.reserve(n / step + 1);
+  scan.bearing.reserve(n / step + 1);
+  for (std::size_t i = 0; i < n; i += step) {
+    const double r = ranges[i];
+    double used;
+    if (std::isnan(r) || r < params.range_min || r < 0.0) {
+      ++bad;  // NaN (an error), -inf (too close) or below the minimum range
+      continue;
+    }
+    used = r >= params.range_max ? params.range_max : r;  // +inf: no return within range
+    const double a = angle_min + static_cast<double>(i) * increment;
+    scan.range.push_back(used);
+    scan.bearing.push_back(geometry::normalizeAngle(flipped ? yaw - a : yaw + a));
+  }
+  if (dropped) *dropped = bad;
+  return scan;
+}
+
+SensorModel::SensorModel(const LaserModelParams& params, const LikelihoodMap* map)
+    : params_(params), map_(map) {
+  validate(params_);
+}
+
+void SensorModel::setParams(const LaserModelParams& params) {
+  validate(params);
+  params_ = params;
+  tables_stale_ = true;
+}
+
+double SensorModel::fieldBeamProbability(double d, double range_max) const {
+  d = std::min(d, params_.likelihood_max_dist);
+  const double s = params_.sigma_hit;
+  return params_.z_hit * std::exp(-d * d / (2.0 * s * s)) + params_.z_rand / range_max;
+}
+
+double SensorModel::beamProbability(double r, double expected, double range_max) const {
+  const double z = r - expected;
+  const double s = params_.sigma_hit;
+  double pz = params_.z_hit * std::exp(-z * z / (2.0 * s * s));
+  if (z < 0.0) pz += params_.z_short * params_.lambda_short * std::exp(-params_.lambda_short * r);
+  if (r >= range_max) pz += params_.z_max;
+  else pz += params_.z_rand / range_max;
+  return pz;
+}
+
+void SensorModel::refreshTables(double range_max) const {
+  if (!tables_stale_ && table_map_ == map_ && table_range_max_ == range_max) return;
+  const auto& dist = map_->obstacleDistances();
+  cube_table_.resize(dist.size());
+  log_table_.resize(dist.size());
+  for (std::size_t i = 0; i < dist.size(); ++i) {
+    const double pz = fieldBeamProbability(dist[i], range_max);
+    cube_table_[i] = static_cast<float>(pz * pz * pz);
+    log_table_[i] = static_cast<float>(std::log(pz));
+  }
+  const double outside = fieldBeamProbability(params_.likelihood_max_dist, range_max);
+  cube_outside_ = static_cast<float>(outside * outside * outside);
+  log_outside_ = static_cast<float>(std::log(outside));
+  table_map_ = map_;
+  table_range_max_ = range_max;
+  tables_stale_ = false;
+}
+
+void SensorModel::evaluate(const PlanarScan& scan, const ParticleSet& particles, bool converged,
+                           std::vector<double>* likelihood, bool* log_domain) const {
+  likelihood->assign(particles.size(), params_.type == LaserModelType::kLikelihoodFieldProb ? 0.0 : 1.0);
+  *log_domain = params_.type == LaserModelType::kLikelihoodFieldProb;
+  last_skipped_ = 0;
+  if (!map_ || particles.empty() || scan.range.empty()) return;
+  switch (params_.type) {
+    case LaserModelType::kLikelihoodField: evaluateField(scan, particles, likelihood); break;
+    case LaserModelType::kLikelihoodFieldProb:
+      evaluateFieldProb(scan, particles, converged, likelihood);
+      break;
+    case LaserModelType::kBeam: evaluateBeam(scan, particles, likelihood); break;
+  }
+}
+
+namespace {
+
+// End points of the non-max beams in the base frame, in cells.
+void endPointsInCells(const PlanarScan& scan, double resolution, std::vector<double>* ex,
+                      std::vector<double>* ey) {
+  ex->clear();
+  ey->clear();
+  for (std::size_t j = 0; j < scan.range.size(); ++j) {
+    if (scan.range[j] >= scan.range_max) continue;
+    ex->push_back((scan.origin_x + scan.range[j] * std::cos(scan.bearing[j])) / resolution);
+    ey->push_back((scan.origin_y + scan.range[j] * std::sin(scan.bearing[j])) / resolution);
+  }
+}
+
+}  // namespace
+
+void SensorModel::evaluateField(const PlanarScan& scan, const ParticleSet& set,
+                                std::vector<double>* out) const {
+  refreshTables(scan.range_max);
+  std::vector<double> ex, ey;
+  endPointsInCells(scan, map_->resolution(), &ex, &ey);
+  const std::size_t beams = ex.size();
+  const int w = map_->width(), h = map_->height();
+  const float* table = cube_table_.data();
+  const double inv_res = 1.0 / map_->resolution();
+  const geometry::Pose2& origin = map_->origin();
+  const double oc = std::cos(origin.yaw), os = std::sin(origin.yaw);
+  for (std::size_t i = 0; i < set.size(); ++i) {
+    // The particle in the grid frame, in cells.
+    const double rx = set.x[i] - origin.x, ry = set.y[i] - origin.y;
+    const double px = (oc * rx + os * ry) * inv_res, py = (-os * rx + oc * ry) * inv_res;
+    const double yaw = set.yaw[i] - origin.yaw;
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    double p = 1.0;
+    for (std::size_t j = 0; j < beams; ++j) {
+      const double gx = px + c * ex[j] - s * ey[j];
+      const double gy = py + s * ex[j] + c * ey[j];
+      if (gx >= 0.0 && gy >= 0.0 && gx < w && gy < h) {
+        p += table[static_cast<std::size_t>(gy) * w + static_cast<std::size_t>(gx)];
+      } else {
+        p += cube_outside_;
+      }
+    }
+    (*out)[i] = p;
+  }
+}
+
+void SensorModel::evaluateFieldProb(const PlanarScan& scan, const ParticleSet& set,
+                                    bool converged, std::vector<double>* out) const {
+  refreshTables(scan.range_max);
+  std::vector<double> ex, ey;
+  endPointsInCells(scan, map_->resolution(), &ex, &ey);
+  const std::size_t beams = ex.size(), n = set.size();
+  const int w = map_->width(), h = map_->height();
+  const double inv_res = 1.0 / map_->resolution();
+  const geometry::Pose2& origin = map_->origin();
+  const double oc = std::cos(origin.yaw), os = std::sin(origin.yaw);
+  const bool skipping = params_.do_beamskip && converged;
+  const auto& dist = map_->obstacleDistances();
+  const float skip_d = static_cast<float>(params_.beam_skip_distance);
+  std::vector<std::size_t> agree(skipping ? beams : 0, 0);
+  if (skipping) scratch_.resize(n * beams);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double rx = set.x[i] - origin.x, ry = set.y[i] - origin.y;
+    const double px = (oc * rx + os * ry) * inv_res, py = (-os * rx + oc * ry) * inv_res;
+    const double yaw = set.yaw[i] - origin.yaw;
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    double log_p = 0.0;
+    for (std::size_t j = 0; j < beams; ++j) {
+      const double gx = px + c * ex[j] - s * ey[j];
+      const double gy = py + s * ex[j] + c * ey[j];
+      float lz = log_outside_;
+      if (gx >= 0.0 && gy >= 0.0 && gx < w && gy < h) {
+        const std::size_t k = static_cast<std::size_t>(gy) * w + static_cast<std::size_t>(gx);
+        lz = log_table_[k];
+        if (skipping && dist[k] < skip_d) ++agree[j];
+      }
+      if (skipping) scratch_[i * beams + j] = lz;
+      else log_p += lz;
+    }
+    (*out)[i] = log_p;
+  }
+  if (!skipping) return;
+  // Keep the beams that enough particles explain; if too few are left, keep them all.
+  std::vector<char> use(beams, 0);
+  std::size_t skipped = 0;
+  for (std::size_t j = 0; j < beams; ++j) {
+    use[j] = static_cast<double>(agree[j]) / static_cast<double>(n) > params_.beam_skip_threshold;
+    if (!use[j]) ++skipped;
+  }
+  if (static_cast<double>(skipped) >= params_.beam_skip_error_threshold * static_cast<double>(beams)) {
+    std::fill(use.begin(), use.end(), 1);
+    skipped = 0;
+  }
+  last_skipped_ = skipped;
+  for (std::size_t i = 0; i < n; ++i) {
+    double log_p = 0.0;
+    const float* row = &scratch_[i * beams];
+    for (std::size_t j = 0; j < beams; ++j) {
+      if (use[j]) log_p += row[j];
+    }
+    (*out)[i] = log_p;
+  }
+}
+
+void SensorModel::evaluateBeam(const PlanarScan& scan, const ParticleSet& set,
+                               std::vector<double>* out) const {
+  const std::size_t beams = scan.range.size();
+  for (std::size_t i = 0; i < set.size(); ++i) {
+    const double c = std::cos(set.yaw[i]), s = std::sin(set.yaw[i]);
+    const double lx = set.x[i] + c * scan.origin_x - s * scan.origin_y;
+    const double ly = set.y[i] + s * scan.origin_x + c * scan.origin_y;
+    double p = 1.0;
+    for (std::size_t j = 0; j < beams; ++j) {
+      const double expected = map_->castRay(lx, ly, set.yaw[i] + scan.bearing[j], scan.range_max);
+      const double pz = beamProbability(scan.range[j], expected, scan.range_max);
+      p += pz * pz * pz;
+    }
+    (*out)[i] = p;
+  }
+}
+
+}  // namespace whereami::mcl
