@@ -40,6 +40,14 @@ add_library(whereami_core STATIC
   src/sim/laser.cpp
   src/sim/simulator.cpp
   src/sim/camera_renderer.cpp
+  src/mcl/particle_set.cpp
+  src/mcl/motion_model.cpp
+  src/mcl/likelihood_map.cpp
+  src/mcl/sensor_model.cpp
+  src/mcl/kld.cpp
+  src/mcl/resampling.cpp
+  src/mcl/clustering.cpp
+  src/mcl/mcl.cpp
 )
 target_include_directories(whereami_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -72,14 +80,17 @@ find_package(catkin REQUIRED COMPONENTS
   tf2
   tf2_ros
   tf2_geometry_msgs
+  message_filters
+  dynamic_reconfigure
   message_generation
 )
-add_message_files(DIRECTORY msg FILES Contacts.msg)
+add_message_files(DIRECTORY msg FILES Contacts.msg LocaliserStatus.msg)
 add_service_files(DIRECTORY srv FILES Teleport.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+generate_dynamic_reconfigure_options(cfg/MCL.cfg)
 catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
 
-add_library(whereami_ros STATIC src/ros/conversions.cpp)
+add_library(whereami_ros STATIC src/ros/conversions.cpp src/ros/laser_scan.cpp)
 set_target_properties(whereami_ros PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(whereami_ros PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -98,6 +109,8 @@ endfunction()
 
 whereami_node(map_server src/nodes/map_server_node.cpp)
 whereami_node(world src/nodes/world_node.cpp)
+whereami_node(mcl src/nodes/mcl_node.cpp)
+add_dependencies(mcl ${PROJECT_NAME}_gencfg)
 
 # Google Benchmark harness of the hot paths (scripts/whereami bench runs it).
 find_package(benchmark QUIET)
@@ -107,7 +120,21 @@ if(benchmark_FOUND)
   target_compile_definitions(bench_world PRIVATE WHEREAMI_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   target_compile_options(bench_world PRIVATE ${WHEREAMI_WARNINGS})
   install(TARGETS bench_world RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/bench/bench_mcl.cpp")
+    add_executable(bench_mcl bench/bench_mcl.cpp)
+    target_link_libraries(bench_mcl whereami_core benchmark::benchmark)
+    target_compile_definitions(bench_mcl PRIVATE WHEREAMI_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+    target_compile_options(bench_mcl PRIVATE ${WHEREAMI_WARNINGS})
+    install(TARGETS bench_mcl RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  endif()
 endif()
+
+# Offline MCL trials against the core simulator (no ROS): measured defaults, docs/mcl.md.
+add_executable(mcl_trials tools/mcl_trials.cpp)
+target_link_libraries(mcl_trials whereami_core)
+target_compile_definitions(mcl_trials PRIVATE WHEREAMI_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+target_compile_options(mcl_trials PRIVATE ${WHEREAMI_WARNINGS})
+install(TARGETS mcl_trials RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(DIRECTORY maps config launch worlds urdf
   DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}
@@ -140,6 +167,18 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_sim whereami_core gtest_main)
   target_compile_definitions(test_sim PRIVATE WHEREAMI_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   target_compile_options(test_sim PRIVATE ${WHEREAMI_WARNINGS})
+
+  catkin_add_gtest(test_mcl
+    test/unit/mcl/test_motion_model.cpp
+    test/unit/mcl/test_likelihood_map.cpp
+    test/unit/mcl/test_sensor_model.cpp
+    test/unit/mcl/test_kld.cpp
+    test/unit/mcl/test_resampling.cpp
+    test/unit/mcl/test_clustering.cpp
+    test/unit/mcl/test_mcl.cpp)
+  target_link_libraries(test_mcl whereami_core gtest_main)
+  target_compile_definitions(test_mcl PRIVATE WHEREAMI_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  target_compile_options(test_mcl PRIVATE ${WHEREAMI_WARNINGS})
 
   catkin_add_gtest(test_conversions test/unit/ros/test_conversions.cpp)
   target_link_libraries(test_conversions whereami_ros gtest_main)

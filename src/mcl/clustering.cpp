@@ -80,7 +80,8 @@ std::vector<Cluster> clusterParticles(const ParticleSet& set, const BinSize& siz
           if (dx == 0 && dy == 0 && da == 0) continue;
           const long other = bins->find(neighbourKey(keys[b], dx, dy, da, size));
           if (other < 0) continue;
-          const std::size_t ra = findRoot(parent, b), rb = findRoot(parent, static_cast<std::size_t>(other));
+          const std::size_t ra = findRoot(parent, b),
+                            rb = findRoot(parent, static_cast<std::size_t>(other));
           if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
         }
       }

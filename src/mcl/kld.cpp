@@ -9,7 +9,11 @@ double normalQuantile(double p) {
   if (!(p > 0.0 && p < 1.0)) throw std::invalid_argument("normalQuantile: p must be in (0, 1)");
   // Newton's method on Phi(z) - p, Phi(z) = erfc(-z / sqrt 2) / 2, from a logistic guess;
   // converges in a handful of steps for p in (1e-300, 1 - 1e-16).
+  // Start in the tails from the asymptote sqrt(-2 log q), where a logistic guess would be so
+  // far out that the density underflows.
   double z = std::log(p / (1.0 - p)) / 1.702;
+  if (p < 1e-6) z = -std::sqrt(-2.0 * std::log(p));
+  if (p > 1.0 - 1e-6) z = std::sqrt(-2.0 * std::log1p(-p));
   for (int i = 0; i < 60; ++i) {
     const double cdf = 0.5 * std::erfc(-z / std::sqrt(2.0));
     const double pdf = std::exp(-0.5 * z * z) / std::sqrt(2.0 * M_PI);

@@ -53,9 +53,28 @@ LikelihoodMap::LikelihoodMap(const map::OccupancyGrid& grid) {
     not_free[i] = !free;
     if (free) free_cells_.push_back(static_cast<std::uint32_t>(i));
   }
-  obstacle_distance_ = distanceTo(width_, height_, occupied);
-  for (auto& d : obstacle_distance_) d = static_cast<float>(d * resolution_);
+  // Distance to the obstacles' surface, and inside an obstacle its depth below the surface:
+  // centre-to-centre distances less half a cell. An end point on a wall's face then scores the
+  // same on either side of it, so the model has no pull into walls (measuring to the occupied
+  // cells' centres biases the estimate by up to a cell towards what the laser sees).
+  const std::vector<float> outside = distanceTo(width_, height_, occupied);
+  std::vector<uint8_t> not_occupied(n);
+  for (std::size_t i = 0; i < n; ++i) not_occupied[i] = !occupied[i];
+  const std::vector<float> inside = distanceTo(width_, height_, not_occupied);
+  obstacle_distance_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const float cells = occupied[i] ? inside[i] : outside[i];
+    obstacle_distance_[i] = static_cast<float>(std::max(0.0f, cells - 0.5f) * resolution_);
+  }
   free_distance_ = distanceTo(width_, height_, not_free);
+  // Beyond the grid's edge counts as not free, so ray casts never leap past it.
+  for (int cy = 0; cy < height_; ++cy) {
+    for (int cx = 0; cx < width_; ++cx) {
+      const float edge = static_cast<float>(std::min({cx + 1, cy + 1, width_ - cx, height_ - cy}));
+      float& d = free_distance_[index(cx, cy)];
+      d = std::min(d, edge);
+    }
+  }
 }
 
 float LikelihoodMap::obstacleDistanceAt(double x, double y) const {
@@ -99,12 +118,8 @@ double LikelihoodMap::castRay(double x, double y, double yaw, double max_range) 
       continue;
     }
     // Step to the next cell boundary along the ray.
-    const double tx = dx > 0.0   ? (cx + 1 - qx) / dx
-                      : dx < 0.0 ? (qx - cx) / -dx
-                                 : INFINITY;
-    const double ty = dy > 0.0   ? (cy + 1 - qy) / dy
-                      : dy < 0.0 ? (qy - cy) / -dy
-                                 : INFINITY;
+    const double tx = dx > 0.0 ? (cx + 1 - qx) / dx : dx < 0.0 ? (qx - cx) / -dx : INFINITY;
+    const double ty = dy > 0.0 ? (cy + 1 - qy) / dy : dy < 0.0 ? (qy - cy) / -dy : INFINITY;
     t += std::max(std::min(tx, ty), 0.0) + 1e-9;
   }
   return std::min(t, t_max) * resolution_;

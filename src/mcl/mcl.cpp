@@ -80,7 +80,8 @@ bool Mcl::initialise(const Pose2& mean, const Eigen::Matrix3d& cov, std::string*
     return fail("the pose is not finite");
   }
   if (!cov.allFinite()) return fail("the covariance has a non-finite entry");
-  if ((cov - cov.transpose()).cwiseAbs().maxCoeff() > 1e-9 * std::max(1.0, cov.cwiseAbs().maxCoeff())) {
+  if ((cov - cov.transpose()).cwiseAbs().maxCoeff() >
+      1e-9 * std::max(1.0, cov.cwiseAbs().maxCoeff())) {
     return fail("the covariance is not symmetric");
   }
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
@@ -99,6 +100,7 @@ bool Mcl::initialise(const Pose2& mean, const Eigen::Matrix3d& cov, std::string*
     particles_.set(i, {mean.x + d.x(), mean.y + d.y(), normalizeAngle(mean.yaw + d.z())}, 0.0);
   }
   particles_.setUniformWeights();
+  belief_count_ = n;
   resetRecovery();
   refreshEstimate();
   return true;
@@ -111,6 +113,7 @@ void Mcl::globalLocalisation() {
   particles_.resize(n);
   for (std::size_t i = 0; i < n; ++i) particles_.set(i, map_->sampleFreePose(rng_), 0.0);
   particles_.setUniformWeights();
+  belief_count_ = n;
   resetRecovery();
   refreshEstimate();
 }
@@ -135,7 +138,8 @@ UpdateResult Mcl::update(const Pose2& odom_pose, const PlanarScan& scan, bool fo
   const bool due = moved >= f.update_min_d || turned >= f.update_min_a;
   if (!due && !force && !first_update_pending_) return result;
 
-  if (moved > 0.0 || turned > 0.0) sampleMotion(params_.motion, last_odom_, odom_pose, &particles_, rng_);
+  if (moved > 0.0 || turned > 0.0)
+    sampleMotion(params_.motion, last_odom_, odom_pose, &particles_, rng_);
   last_odom_ = odom_pose;
 
   // A scan with no beam the model can use carries no evidence: motion only.
@@ -150,32 +154,36 @@ UpdateResult Mcl::update(const Pose2& odom_pose, const PlanarScan& scan, bool fo
   result.updated = true;
 
   bool log_domain = false;
-  sensor_.evaluate(scan, particles_, estimate_.converged, &likelihood_, &log_domain);
+  sensor_.evaluate(scan, particles_, estimate_.converged, &likelihood_, &log_domain, &agreement_);
   const std::size_t n = particles_.size();
-  // The average measurement likelihood under the predicted belief, per beam, as the
-  // recovery statistic: independent of the particle count and of how many beams came back.
-  double per_beam = 0.0;
+  // The recovery statistic: the belief's expected per-beam agreement (mean pz) with the scan,
+  // bounded and independent of the particle count and of how many beams came back. Particles
+  // injected by the last resampling are not part of the belief: leaving them out keeps
+  // injection from lowering w_fast and so feeding itself.
+  const std::size_t belief = std::min(n, belief_count_);
+  double prior = 0.0, agreement = 0.0;
+  for (std::size_t i = 0; i < belief; ++i) {
+    prior += particles_.weight[i];
+    agreement += particles_.weight[i] * agreement_[i];
+  }
+  const double per_beam = prior > 0.0 ? agreement / prior : 0.0;
   if (log_domain) {
     const double lmax = *std::max_element(likelihood_.begin(), likelihood_.end());
-    double s = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
-      particles_.weight[i] *= std::exp(likelihood_[i] - lmax);
-      s += particles_.weight[i];
-    }
-    per_beam = std::exp((lmax + std::log(s)) / static_cast<double>(usable));
+    for (std::size_t i = 0; i < n; ++i) particles_.weight[i] *= std::exp(likelihood_[i] - lmax);
   } else {
-    double s = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
-      s += particles_.weight[i] * (likelihood_[i] - 1.0);
-      particles_.weight[i] *= likelihood_[i];
-    }
-    per_beam = s / static_cast<double>(usable);
+    for (std::size_t i = 0; i < n; ++i) particles_.weight[i] *= likelihood_[i];
   }
+  belief_count_ = n;
   const double total = particles_.normalise();
   result.w_avg = per_beam;
   if (total > 0.0 && std::isfinite(per_beam) && per_beam > 0.0) {
     if (!have_averages_) {
-      w_slow_ = w_fast_ = per_beam;
+      // The long-term average starts at the agreement of a perfectly explained scan, not at
+      // this first scan's: after a global start that would be the spread set's low value, and
+      // a set that then converges on the wrong place would never be found out.
+      w_fast_ = per_beam;
+      w_slow_ =
+          std::max(per_beam, std::min(1.0, sensor_.fieldBeamProbability(0.0, scan.range_max)));
       have_averages_ = true;
     } else {
       w_slow_ += f.recovery_alpha_slow * (per_beam - w_slow_);
@@ -195,15 +203,33 @@ UpdateResult Mcl::update(const Pose2& odom_pose, const PlanarScan& scan, bool fo
 }
 
 void Mcl::resample(UpdateResult* result) {
-  const std::size_t n = kldSampleCount(particles_, params_.filter.kld, rng_, &bins_);
+  // The belief keeps the particles KLD sampling asks for; random particles come on top, as a
+  // fraction of max_particles (not of the belief's count, which is small once converged: a
+  // kidnapped robot needs many guesses over the whole map, not a fraction of a few hundred).
+  const std::size_t max_n = params_.filter.kld.max_particles;
+  const std::size_t kld_n = kldSampleCount(particles_, params_.filter.kld, rng_, &bins_);
   const double p = injectionProbability();
   std::size_t random = 0;
-  if (p > 0.0) random = std::binomial_distribution<std::size_t>(n, std::min(p, 1.0))(rng_);
+  if (p > 0.0) random = std::binomial_distribution<std::size_t>(max_n, std::min(p, 1.0))(rng_);
+  const std::size_t n = std::max(kld_n, std::min(max_n, kld_n + random));
+  random = std::min(random, n);
   systematicResample(particles_, n - random, rng_, &scratch_);
   scratch_.resize(n);
   for (std::size_t i = n - random; i < n; ++i) scratch_.set(i, map_->sampleFreePose(rng_), 0.0);
-  scratch_.setUniformWeights();
+  // The random particles stand for the probability p that the belief is wrong, spread over
+  // the whole map: together they weigh p, the belief 1 - p. (Uniform weights would give a few
+  // hundred guesses as much say as the tracked pose, and one lucky guess during an occlusion
+  // would take over.)
+  const std::size_t kept = n - random;
+  if (random == 0 || kept == 0) {
+    scratch_.setUniformWeights();
+  } else {
+    const double pr = std::min(p, 1.0);
+    const double wk = (1.0 - pr) / static_cast<double>(kept), wr = pr / static_cast<double>(random);
+    for (std::size_t i = 0; i < n; ++i) scratch_.weight[i] = i < kept ? wk : wr;
+  }
   std::swap(particles_, scratch_);
+  belief_count_ = n - random;
   result->resampled = true;
   result->injected = random;
 }

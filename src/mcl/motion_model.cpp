@@ -10,20 +10,29 @@ using geometry::normalizeAngle;
 using geometry::Pose2;
 
 bool parseOdomModelType(const std::string& name, OdomModelType* type) {
-  if (name == "diff") *type = OdomModelType::kDiff;
-  else if (name == "omni") *type = OdomModelType::kOmni;
-  else if (name == "diff-corrected") *type = OdomModelType::kDiffCorrected;
-  else if (name == "omni-corrected") *type = OdomModelType::kOmniCorrected;
-  else return false;
+  if (name == "diff")
+    *type = OdomModelType::kDiff;
+  else if (name == "omni")
+    *type = OdomModelType::kOmni;
+  else if (name == "diff-corrected")
+    *type = OdomModelType::kDiffCorrected;
+  else if (name == "omni-corrected")
+    *type = OdomModelType::kOmniCorrected;
+  else
+    return false;
   return true;
 }
 
 std::string toString(OdomModelType type) {
   switch (type) {
-    case OdomModelType::kDiff: return "diff";
-    case OdomModelType::kOmni: return "omni";
-    case OdomModelType::kDiffCorrected: return "diff-corrected";
-    case OdomModelType::kOmniCorrected: return "omni-corrected";
+    case OdomModelType::kDiff:
+      return "diff";
+    case OdomModelType::kOmni:
+      return "omni";
+    case OdomModelType::kDiffCorrected:
+      return "diff-corrected";
+    case OdomModelType::kOmniCorrected:
+      return "omni-corrected";
   }
   return "?";
 }
@@ -117,10 +126,18 @@ void sampleOmni(const MotionModelParams& p, bool corrected, const Pose2& from, c
 void sampleMotion(const MotionModelParams& params, const Pose2& from, const Pose2& to,
                   ParticleSet* particles, Rng& rng) {
   switch (params.type) {
-    case OdomModelType::kDiff: sampleDiff(params, false, from, to, particles, rng); break;
-    case OdomModelType::kDiffCorrected: sampleDiff(params, true, from, to, particles, rng); break;
-    case OdomModelType::kOmni: sampleOmni(params, false, from, to, particles, rng); break;
-    case OdomModelType::kOmniCorrected: sampleOmni(params, true, from, to, particles, rng); break;
+    case OdomModelType::kDiff:
+      sampleDiff(params, false, from, to, particles, rng);
+      break;
+    case OdomModelType::kDiffCorrected:
+      sampleDiff(params, true, from, to, particles, rng);
+      break;
+    case OdomModelType::kOmni:
+      sampleOmni(params, false, from, to, particles, rng);
+      break;
+    case OdomModelType::kOmniCorrected:
+      sampleOmni(params, true, from, to, particles, rng);
+      break;
   }
 }
 

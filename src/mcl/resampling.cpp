@@ -37,8 +37,8 @@ std::size_t reverseBits(std::size_t m, int bits) {
 
 }  // namespace
 
-std::size_t kldSampleCount(const ParticleSet& set, const KldParams& params, Rng& rng,
-                           BinSet* bins, std::size_t* occupied) {
+std::size_t kldSampleCount(const ParticleSet& set, const KldParams& params, Rng& rng, BinSet* bins,
+                           std::size_t* occupied) {
   const std::size_t lo = std::max<std::size_t>(1, params.min_particles);
   const std::size_t hi = std::max(lo, params.max_particles);
   if (set.empty()) {
@@ -60,7 +60,8 @@ std::size_t kldSampleCount(const ParticleSet& set, const KldParams& params, Rng&
     const std::size_t tooth = reverseBits(m, bits);
     if (tooth >= hi) continue;
     const double u = (static_cast<double>(tooth) + u0) / static_cast<double>(hi) * sum;
-    std::size_t i = static_cast<std::size_t>(std::lower_bound(cdf.begin(), cdf.end(), u) - cdf.begin());
+    std::size_t i =
+        static_cast<std::size_t>(std::lower_bound(cdf.begin(), cdf.end(), u) - cdf.begin());
     if (i >= set.size()) i = set.size() - 1;
     bins->insert(binKey(set.x[i], set.y[i], set.yaw[i], params.bins));
     ++count;
@@ -76,7 +77,8 @@ std::size_t kldSampleCount(const ParticleSet& set, const KldParams& params, Rng&
 
 std::size_t countBins(const ParticleSet& set, const BinSize& size, BinSet* bins) {
   bins->reset(set.size());
-  for (std::size_t i = 0; i < set.size(); ++i) bins->insert(binKey(set.x[i], set.y[i], set.yaw[i], size));
+  for (std::size_t i = 0; i < set.size(); ++i)
+    bins->insert(binKey(set.x[i], set.y[i], set.yaw[i], size));
   return bins->size();
 }
 

@@ -7,18 +7,25 @@
 namespace whereami::mcl {
 
 bool parseLaserModelType(const std::string& name, LaserModelType* type) {
-  if (name == "beam") *type = LaserModelType::kBeam;
-  else if (name == "likelihood_field") *type = LaserModelType::kLikelihoodField;
-  else if (name == "likelihood_field_prob") *type = LaserModelType::kLikelihoodFieldProb;
-  else return false;
+  if (name == "beam")
+    *type = LaserModelType::kBeam;
+  else if (name == "likelihood_field")
+    *type = LaserModelType::kLikelihoodField;
+  else if (name == "likelihood_field_prob")
+    *type = LaserModelType::kLikelihoodFieldProb;
+  else
+    return false;
   return true;
 }
 
 std::string toString(LaserModelType type) {
   switch (type) {
-    case LaserModelType::kBeam: return "beam";
-    case LaserModelType::kLikelihoodField: return "likelihood_field";
-    case LaserModelType::kLikelihoodFieldProb: return "likelihood_field_prob";
+    case LaserModelType::kBeam:
+      return "beam";
+    case LaserModelType::kLikelihoodField:
+      return "likelihood_field";
+    case LaserModelType::kLikelihoodFieldProb:
+      return "likelihood_field_prob";
   }
   return "?";
 }
@@ -42,6 +49,9 @@ void validate(const LaserModelParams& p) {
   positive(p.lambda_short, "laser_lambda_short");
   positive(p.likelihood_max_dist, "laser_likelihood_max_dist");
   nonneg(p.beam_skip_distance, "beam_skip_distance");
+  if (!std::isfinite(p.independent_beams)) {
+    throw std::invalid_argument("laser_independent_beams must be a finite number");
+  }
   if (!(p.beam_skip_threshold >= 0.0 && p.beam_skip_threshold <= 1.0)) {
     throw std::invalid_argument("beam_skip_threshold must be in [0, 1]");
   }
@@ -49,7 +59,8 @@ void validate(const LaserModelParams& p) {
     throw std::invalid_argument("beam_skip_error_threshold must be in [0, 1]");
   }
   if (p.z_hit + p.z_short + p.z_max + p.z_rand <= 0.0) {
-    throw std::invalid_argument("laser_z_hit + laser_z_short + laser_z_max + laser_z_rand must be > 0");
+    throw std::invalid_argument(
+        "laser_z_hit + laser_z_short + laser_z_max + laser_z_rand must be > 0");
   }
 }
 
@@ -111,8 +122,10 @@ double SensorModel::beamProbability(double r, double expected, double range_max)
   const double s = params_.sigma_hit;
   double pz = params_.z_hit * std::exp(-z * z / (2.0 * s * s));
   if (z < 0.0) pz += params_.z_short * params_.lambda_short * std::exp(-params_.lambda_short * r);
-  if (r >= range_max) pz += params_.z_max;
-  else pz += params_.z_rand / range_max;
+  if (r >= range_max)
+    pz += params_.z_max;
+  else
+    pz += params_.z_rand / range_max;
   return pz;
 }
 
@@ -121,12 +134,15 @@ void SensorModel::refreshTables(double range_max) const {
   const auto& dist = map_->obstacleDistances();
   cube_table_.resize(dist.size());
   log_table_.resize(dist.size());
+  pz_table_.resize(dist.size());
   for (std::size_t i = 0; i < dist.size(); ++i) {
     const double pz = fieldBeamProbability(dist[i], range_max);
     cube_table_[i] = static_cast<float>(pz * pz * pz);
     log_table_[i] = static_cast<float>(std::log(pz));
+    pz_table_[i] = static_cast<float>(pz);
   }
   const double outside = fieldBeamProbability(params_.likelihood_max_dist, range_max);
+  pz_outside_ = static_cast<float>(outside);
   cube_outside_ = static_cast<float>(outside * outside * outside);
   log_outside_ = static_cast<float>(std::log(outside));
   table_map_ = map_;
@@ -135,17 +151,26 @@ void SensorModel::refreshTables(double range_max) const {
 }
 
 void SensorModel::evaluate(const PlanarScan& scan, const ParticleSet& particles, bool converged,
-                           std::vector<double>* likelihood, bool* log_domain) const {
-  likelihood->assign(particles.size(), params_.type == LaserModelType::kLikelihoodFieldProb ? 0.0 : 1.0);
+                           std::vector<double>* likelihood, bool* log_domain,
+                           std::vector<double>* mean_pz) const {
+  likelihood->assign(particles.size(),
+                     params_.type == LaserModelType::kLikelihoodFieldProb ? 0.0 : 1.0);
+  std::vector<double> unused;
+  if (!mean_pz) mean_pz = &unused;
+  mean_pz->assign(particles.size(), 0.0);
   *log_domain = params_.type == LaserModelType::kLikelihoodFieldProb;
   last_skipped_ = 0;
   if (!map_ || particles.empty() || scan.range.empty()) return;
   switch (params_.type) {
-    case LaserModelType::kLikelihoodField: evaluateField(scan, particles, likelihood); break;
-    case LaserModelType::kLikelihoodFieldProb:
-      evaluateFieldProb(scan, particles, converged, likelihood);
+    case LaserModelType::kLikelihoodField:
+      evaluateField(scan, particles, likelihood, mean_pz);
       break;
-    case LaserModelType::kBeam: evaluateBeam(scan, particles, likelihood); break;
+    case LaserModelType::kLikelihoodFieldProb:
+      evaluateFieldProb(scan, particles, converged, likelihood, mean_pz);
+      break;
+    case LaserModelType::kBeam:
+      evaluateBeam(scan, particles, likelihood, mean_pz);
+      break;
   }
 }
 
@@ -166,13 +191,14 @@ void endPointsInCells(const PlanarScan& scan, double resolution, std::vector<dou
 }  // namespace
 
 void SensorModel::evaluateField(const PlanarScan& scan, const ParticleSet& set,
-                                std::vector<double>* out) const {
+                                std::vector<double>* out, std::vector<double>* mean_pz) const {
   refreshTables(scan.range_max);
   std::vector<double> ex, ey;
   endPointsInCells(scan, map_->resolution(), &ex, &ey);
   const std::size_t beams = ex.size();
   const int w = map_->width(), h = map_->height();
   const float* table = cube_table_.data();
+  const float* pz = pz_table_.data();
   const double inv_res = 1.0 / map_->resolution();
   const geometry::Pose2& origin = map_->origin();
   const double oc = std::cos(origin.yaw), os = std::sin(origin.yaw);
@@ -182,22 +208,26 @@ void SensorModel::evaluateField(const PlanarScan& scan, const ParticleSet& set,
     const double px = (oc * rx + os * ry) * inv_res, py = (-os * rx + oc * ry) * inv_res;
     const double yaw = set.yaw[i] - origin.yaw;
     const double c = std::cos(yaw), s = std::sin(yaw);
-    double p = 1.0;
+    double p = 1.0, agree = 0.0;
     for (std::size_t j = 0; j < beams; ++j) {
       const double gx = px + c * ex[j] - s * ey[j];
       const double gy = py + s * ex[j] + c * ey[j];
       if (gx >= 0.0 && gy >= 0.0 && gx < w && gy < h) {
-        p += table[static_cast<std::size_t>(gy) * w + static_cast<std::size_t>(gx)];
+        const std::size_t k = static_cast<std::size_t>(gy) * w + static_cast<std::size_t>(gx);
+        p += table[k];
+        agree += pz[k];
       } else {
         p += cube_outside_;
+        agree += pz_outside_;
       }
     }
     (*out)[i] = p;
+    (*mean_pz)[i] = beams ? agree / static_cast<double>(beams) : 0.0;
   }
 }
 
-void SensorModel::evaluateFieldProb(const PlanarScan& scan, const ParticleSet& set,
-                                    bool converged, std::vector<double>* out) const {
+void SensorModel::evaluateFieldProb(const PlanarScan& scan, const ParticleSet& set, bool converged,
+                                    std::vector<double>* out, std::vector<double>* mean_pz) const {
   refreshTables(scan.range_max);
   std::vector<double> ex, ey;
   endPointsInCells(scan, map_->resolution(), &ex, &ey);
@@ -207,6 +237,10 @@ void SensorModel::evaluateFieldProb(const PlanarScan& scan, const ParticleSet& s
   const geometry::Pose2& origin = map_->origin();
   const double oc = std::cos(origin.yaw), os = std::sin(origin.yaw);
   const bool skipping = params_.do_beamskip && converged;
+  const double independent = params_.independent_beams;
+  auto scale = [independent](std::size_t used) {
+    return independent > 0.0 && used > 0 ? independent / static_cast<double>(used) : 1.0;
+  };
   const auto& dist = map_->obstacleDistances();
   const float skip_d = static_cast<float>(params_.beam_skip_distance);
   std::vector<std::size_t> agree(skipping ? beams : 0, 0);
@@ -216,20 +250,25 @@ void SensorModel::evaluateFieldProb(const PlanarScan& scan, const ParticleSet& s
     const double px = (oc * rx + os * ry) * inv_res, py = (-os * rx + oc * ry) * inv_res;
     const double yaw = set.yaw[i] - origin.yaw;
     const double c = std::cos(yaw), s = std::sin(yaw);
-    double log_p = 0.0;
+    double log_p = 0.0, score = 0.0;
     for (std::size_t j = 0; j < beams; ++j) {
       const double gx = px + c * ex[j] - s * ey[j];
       const double gy = py + s * ex[j] + c * ey[j];
-      float lz = log_outside_;
+      float lz = log_outside_, pz = pz_outside_;
       if (gx >= 0.0 && gy >= 0.0 && gx < w && gy < h) {
         const std::size_t k = static_cast<std::size_t>(gy) * w + static_cast<std::size_t>(gx);
         lz = log_table_[k];
+        pz = pz_table_[k];
         if (skipping && dist[k] < skip_d) ++agree[j];
       }
-      if (skipping) scratch_[i * beams + j] = lz;
-      else log_p += lz;
+      score += pz;
+      if (skipping)
+        scratch_[i * beams + j] = lz;
+      else
+        log_p += lz;
     }
-    (*out)[i] = log_p;
+    (*out)[i] = log_p * scale(beams);
+    (*mean_pz)[i] = beams ? score / static_cast<double>(beams) : 0.0;
   }
   if (!skipping) return;
   // Keep the beams that enough particles explain; if too few are left, keep them all.
@@ -239,35 +278,39 @@ void SensorModel::evaluateFieldProb(const PlanarScan& scan, const ParticleSet& s
     use[j] = static_cast<double>(agree[j]) / static_cast<double>(n) > params_.beam_skip_threshold;
     if (!use[j]) ++skipped;
   }
-  if (static_cast<double>(skipped) >= params_.beam_skip_error_threshold * static_cast<double>(beams)) {
+  if (static_cast<double>(skipped) >=
+      params_.beam_skip_error_threshold * static_cast<double>(beams)) {
     std::fill(use.begin(), use.end(), 1);
     skipped = 0;
   }
   last_skipped_ = skipped;
+  const double k = scale(beams - skipped);
   for (std::size_t i = 0; i < n; ++i) {
     double log_p = 0.0;
     const float* row = &scratch_[i * beams];
     for (std::size_t j = 0; j < beams; ++j) {
       if (use[j]) log_p += row[j];
     }
-    (*out)[i] = log_p;
+    (*out)[i] = log_p * k;
   }
 }
 
 void SensorModel::evaluateBeam(const PlanarScan& scan, const ParticleSet& set,
-                               std::vector<double>* out) const {
+                               std::vector<double>* out, std::vector<double>* mean_pz) const {
   const std::size_t beams = scan.range.size();
   for (std::size_t i = 0; i < set.size(); ++i) {
     const double c = std::cos(set.yaw[i]), s = std::sin(set.yaw[i]);
     const double lx = set.x[i] + c * scan.origin_x - s * scan.origin_y;
     const double ly = set.y[i] + s * scan.origin_x + c * scan.origin_y;
-    double p = 1.0;
+    double p = 1.0, score = 0.0;
     for (std::size_t j = 0; j < beams; ++j) {
       const double expected = map_->castRay(lx, ly, set.yaw[i] + scan.bearing[j], scan.range_max);
       const double pz = beamProbability(scan.range[j], expected, scan.range_max);
       p += pz * pz * pz;
+      score += std::min(pz, 1.0);
     }
     (*out)[i] = p;
+    (*mean_pz)[i] = beams ? score / static_cast<double>(beams) : 0.0;
   }
 }
 

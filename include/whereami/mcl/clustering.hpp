@@ -15,8 +15,8 @@
 namespace whereami::mcl {
 
 struct Cluster {
-  double weight = 0.0;          ///< sum of its particles' normalised weights
-  std::size_t count = 0;        ///< particles
+  double weight = 0.0;    ///< sum of its particles' normalised weights
+  std::size_t count = 0;  ///< particles
   geometry::Pose2 mean;
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  ///< (x, y, yaw), m^2 / rad^2
 };

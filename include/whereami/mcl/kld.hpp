@@ -29,9 +29,9 @@ double kldBound(std::size_t k, double epsilon, double z_quantile);
 
 /// Histogram bins of the pose space, keyed by (floor(x / bx), floor(y / by), yaw bin).
 struct BinSize {
-  double x = 0.5;                     ///< m
-  double y = 0.5;                     ///< m
-  double yaw = 10.0 * M_PI / 180.0;   ///< rad
+  double x = 0.5;                    ///< m
+  double y = 0.5;                    ///< m
+  double yaw = 10.0 * M_PI / 180.0;  ///< rad
 };
 std::uint64_t binKey(double x, double y, double yaw, const BinSize& size);
 /// The key of the bin offset by (dx, dy, dyaw) bins from `key` (yaw wraps round).

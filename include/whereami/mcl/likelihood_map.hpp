@@ -1,7 +1,8 @@
 // The map as the localiser reads it, precomputed once per map:
-//  - the distance from every cell to the nearest occupied cell (an exact Euclidean distance
-//    transform, OpenCV's DIST_MASK_PRECISE, i.e. Felzenszwalb & Huttenlocher) for the
-//    likelihood-field models;
+//  - for every cell, the distance from its centre to the surface of the nearest occupied
+//    cells, or inside them the depth below that surface (exact Euclidean distance transforms,
+//    OpenCV's DIST_MASK_PRECISE, i.e. Felzenszwalb & Huttenlocher, of the centre-to-centre
+//    distances, less half a cell), for the likelihood-field models;
 //  - the distance from every cell to the nearest cell that is not free (occupied or unknown),
 //    which lets the beam model's ray casts leap through open space ("sphere tracing") and walk
 //    cell by cell only near obstacles, with the same result as a cell-by-cell traversal;
@@ -46,8 +47,8 @@ class LikelihoodMap {
   /// Yaw of a map-frame direction in the grid's frame.
   double toGridYaw(double yaw) const { return yaw - origin_.yaw; }
 
-  /// Distance (m) from grid-frame cell (cx, cy) to the nearest occupied cell; negative
-  /// outside the grid. Uncapped: callers clamp to their own maximum.
+  /// Distance (m) from grid-frame cell (cx, cy) to the nearest obstacle surface (its depth
+  /// inside an obstacle); negative outside the grid. Uncapped: callers clamp to their maximum.
   float obstacleDistance(int cx, int cy) const {
     if (cx < 0 || cy < 0 || cx >= width_ || cy >= height_) return -1.0f;
     return obstacle_distance_[index(cx, cy)];
@@ -80,7 +81,7 @@ class LikelihoodMap {
   int width_ = 0, height_ = 0;
   double resolution_ = 0.0;
   geometry::Pose2 origin_, origin_inverse_;
-  std::vector<float> obstacle_distance_;  ///< m to the nearest occupied cell centre
+  std::vector<float> obstacle_distance_;  ///< m to the nearest obstacle surface (or depth)
   std::vector<float> free_distance_;      ///< cells to the nearest non-free cell; 0 = not free
   std::vector<std::uint32_t> free_cells_;
 };

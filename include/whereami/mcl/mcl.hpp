@@ -25,15 +25,15 @@
 namespace whereami::mcl {
 
 struct FilterParams {
-  KldParams kld;                         ///< min/max_particles, kld_err, kld_z, bin sizes
-  double update_min_d = 0.1;             ///< m of travel before a filter update
-  double update_min_a = 0.2;             ///< rad of rotation before a filter update
-  int resample_interval = 1;             ///< filter updates per resampling
-  bool selective_resampling = false;     ///< resample only when N_eff < N / 2
-  double recovery_alpha_slow = 0.001;    ///< long-term likelihood average rate; 0: no recovery
-  double recovery_alpha_fast = 0.1;      ///< short-term likelihood average rate; 0: no recovery
+  KldParams kld;                      ///< min/max_particles, kld_err, kld_z, bin sizes
+  double update_min_d = 0.1;          ///< m of travel before a filter update
+  double update_min_a = 0.2;          ///< rad of rotation before a filter update
+  int resample_interval = 1;          ///< filter updates per resampling
+  bool selective_resampling = false;  ///< resample only when N_eff < N / 2
+  double recovery_alpha_slow = 0.01;  ///< long-term likelihood average rate; 0: no recovery
+  double recovery_alpha_fast = 0.1;   ///< short-term likelihood average rate; 0: no recovery
   /// Particles for global (re)initialisation; 0: max_particles.
-  std::size_t global_particles = 0;
+  std::size_t global_particles = 20000;
   /// Converged: the best cluster holds at least this weight...
   double converged_min_weight = 0.75;
   /// ... its position standard deviation (largest axis) is at most this [m] ...
@@ -61,10 +61,10 @@ struct Estimate {
 };
 
 struct UpdateResult {
-  bool updated = false;       ///< a sensor update ran
+  bool updated = false;  ///< a sensor update ran
   bool resampled = false;
-  std::size_t injected = 0;   ///< random particles added by this resampling
-  double w_avg = 0.0;         ///< the scan's average likelihood per beam (recovery statistic)
+  std::size_t injected = 0;  ///< random particles added by this resampling
+  double w_avg = 0.0;        ///< the scan's average likelihood per beam (recovery statistic)
 };
 
 class Mcl {
@@ -94,8 +94,7 @@ class Mcl {
   /// One step: odometry pose now (odom frame) and the scan taken there. The filter updates
   /// when the robot moved update_min_d / turned update_min_a since the last update, on the
   /// first scan after (re)initialisation, or when `force` (a no-motion update).
-  UpdateResult update(const geometry::Pose2& odom_pose, const PlanarScan& scan,
-                      bool force = false);
+  UpdateResult update(const geometry::Pose2& odom_pose, const PlanarScan& scan, bool force = false);
   /// Forget the odometry reference (after a time jump): the next pose is taken as the new
   /// reference without moving the particles.
   void resetOdometry() { have_odom_ = false; }
@@ -119,7 +118,7 @@ class Mcl {
   std::unique_ptr<LikelihoodMap> map_;
   SensorModel sensor_;
   ParticleSet particles_, scratch_;
-  std::vector<double> likelihood_;
+  std::vector<double> likelihood_, agreement_;
   BinSet bins_;
   std::vector<Cluster> clusters_;
   Estimate estimate_;
@@ -129,6 +128,7 @@ class Mcl {
   int updates_since_resample_ = 0;
   bool have_averages_ = false;
   double w_slow_ = 0.0, w_fast_ = 0.0;
+  std::size_t belief_count_ = 0;  ///< particles [0, belief_count_) are not freshly injected
 };
 
 }  // namespace whereami::mcl

@@ -7,9 +7,12 @@
 //                   rot2^2) (translation), alpha1 rot2^2 + alpha2 trans^2 (second rotation).
 //   diff            amcl's legacy model: the same expressions used as the *standard deviation*
 //                   (amcl's bug, kept for drop-in compatibility; its alphas are much larger).
-//   omni-corrected  holonomic: translation along the travel bearing, a strafe term (alpha5) and
-//                   a rotation, each with variance from the alphas.
-//   omni            amcl's legacy omni: variances used as standard deviations.
+//   omni-corrected  holonomic: translation along the travel bearing with variance alpha3 t^2 +
+//                   alpha4 r^2, a strafe with alpha4 r^2 + alpha5 t^2, a rotation with alpha1 r^2 +
+//                   alpha2 t^2 (r the rotation, t the translation; the alphas mean what they mean
+//                   for diff, as in amcl's corrected omni model).
+//   omni            amcl's legacy omni: alpha1 and alpha4 swapped, and the variances used as
+//                   standard deviations.
 // Rotations entering a noise term use the smaller of |a| and |a - pi| so driving backwards is
 // no noisier than forwards; below 1 cm of translation the first rotation is taken as zero.
 #pragma once
@@ -31,15 +34,15 @@ std::string toString(OdomModelType type);
 struct MotionModelParams {
   OdomModelType type = OdomModelType::kDiffCorrected;
   /// Rotation noise from rotation, also known as odom_alpha1 [rad^2/rad^2].
-  double alpha1 = 0.05;
+  double alpha1 = 0.005;
   /// Rotation noise from translation, also known as odom_alpha2 [rad^2/m^2].
-  double alpha2 = 0.05;
+  double alpha2 = 0.005;
   /// Translation noise from translation, also known as odom_alpha3 [m^2/m^2].
-  double alpha3 = 0.05;
+  double alpha3 = 0.005;
   /// Translation noise from rotation, also known as odom_alpha4 [m^2/rad^2].
-  double alpha4 = 0.02;
+  double alpha4 = 0.005;
   /// Strafe noise from translation (omni models only), also known as odom_alpha5 [m^2/m^2].
-  double alpha5 = 0.02;
+  double alpha5 = 0.005;
 };
 
 /// Throws std::invalid_argument naming the offending parameter (negative or non-finite alpha).

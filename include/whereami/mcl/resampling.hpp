@@ -18,7 +18,7 @@ namespace whereami::mcl {
 void systematicResample(const ParticleSet& in, std::size_t n, Rng& rng, ParticleSet* out);
 
 struct KldParams {
-  std::size_t min_particles = 100;
+  std::size_t min_particles = 500;
   std::size_t max_particles = 5000;
   double epsilon = 0.01;  ///< kld_err
   double z = 0.99;        ///< kld_z (see kld.hpp)
@@ -27,8 +27,8 @@ struct KldParams {
 
 /// How many particles resampling `set` needs under KLD sampling, in [min, max]. `bins` is
 /// working storage. `occupied` (optional) receives the number of bins the count filled.
-std::size_t kldSampleCount(const ParticleSet& set, const KldParams& params, Rng& rng,
-                           BinSet* bins, std::size_t* occupied = nullptr);
+std::size_t kldSampleCount(const ParticleSet& set, const KldParams& params, Rng& rng, BinSet* bins,
+                           std::size_t* occupied = nullptr);
 
 /// Number of occupied bins of `set` (every particle counts, whatever its weight).
 std::size_t countBins(const ParticleSet& set, const BinSize& size, BinSet* bins);

@@ -35,17 +35,23 @@ bool parseLaserModelType(const std::string& name, LaserModelType* type);
 std::string toString(LaserModelType type);
 
 struct LaserModelParams {
-  LaserModelType type = LaserModelType::kLikelihoodField;
-  double z_hit = 0.95;           ///< weight of the Gaussian hit term (laser_z_hit)
-  double z_short = 0.1;          ///< weight of the short-reading term, beam model (laser_z_short)
-  double z_max = 0.05;           ///< weight of the max-reading term, beam model (laser_z_max)
-  double z_rand = 0.05;          ///< weight of the uniform random term (laser_z_rand)
-  double sigma_hit = 0.2;        ///< m, std dev of the hit term (laser_sigma_hit)
-  double lambda_short = 0.1;     ///< 1/m, exponential rate of short readings (laser_lambda_short)
+  LaserModelType type = LaserModelType::kLikelihoodFieldProb;
+  double z_hit = 0.95;        ///< weight of the Gaussian hit term (laser_z_hit)
+  double z_short = 0.1;       ///< weight of the short-reading term, beam model (laser_z_short)
+  double z_max = 0.05;        ///< weight of the max-reading term, beam model (laser_z_max)
+  double z_rand = 0.05;       ///< weight of the uniform random term (laser_z_rand)
+  double sigma_hit = 0.2;     ///< m, std dev of the hit term (laser_sigma_hit)
+  double lambda_short = 0.1;  ///< 1/m, exponential rate of short readings (laser_lambda_short)
   double likelihood_max_dist = 2.0;  ///< m, distance-field cap (laser_likelihood_max_dist)
-  bool do_beamskip = false;          ///< likelihood_field_prob only
-  double beam_skip_distance = 0.5;   ///< m
-  double beam_skip_threshold = 0.3;  ///< fraction of particles that must agree with a beam
+  /// likelihood_field_prob: the beams of a scan are far from independent (they share the
+  /// pose error, the map's errors, unmapped objects), so the log-likelihood summed over the B
+  /// beams used is scaled by independent_beams / B: the weight is that of this many
+  /// independent beams. It keeps one scan from collapsing a spread set onto a few particles
+  /// (premature convergence in global localisation). <= 0: no scaling (amcl's product).
+  double independent_beams = 10.0;
+  bool do_beamskip = true;                 ///< likelihood_field_prob only
+  double beam_skip_distance = 0.5;         ///< m
+  double beam_skip_threshold = 0.3;        ///< fraction of particles that must agree with a beam
   double beam_skip_error_threshold = 0.9;  ///< fraction of skipped beams that disables skipping
 };
 
@@ -62,9 +68,9 @@ struct PlanarScan {
 };
 
 struct ScanBuildParams {
-  double range_min = 0.0;  ///< m, readings below are invalid (and skipped)
-  double range_max = 30.0; ///< m, readings at or beyond (or +inf) are max readings
-  int max_beams = 60;      ///< beams used per scan (amcl's laser_max_beams); <= 1: all
+  double range_min = 0.0;   ///< m, readings below are invalid (and skipped)
+  double range_max = 30.0;  ///< m, readings at or beyond (or +inf) are max readings
+  int max_beams = 60;       ///< beams used per scan (amcl's laser_max_beams); <= 1: all
 };
 
 /// Build a PlanarScan from raw ranges at bearings `angle_min + i * increment` of a laser at
@@ -81,15 +87,22 @@ class SensorModel {
   SensorModel(const LaserModelParams& params, const LikelihoodMap* map);
   void setParams(const LaserModelParams& params);
   const LaserModelParams& params() const { return params_; }
-  void setMap(const LikelihoodMap* map) { map_ = map; }
+  void setMap(const LikelihoodMap* map) {
+    map_ = map;
+    tables_stale_ = true;  // a new map may reuse the old one's address
+  }
 
   /// The measurement likelihood p(scan | particle) of every particle into `likelihood`
   /// (resized), as the chosen model defines it. For likelihood_field_prob it is stored as
   /// a log-likelihood and `log_domain` is set true.
   /// Beam skipping applies only when `converged` (as amcl: while the set is spread, most
   /// beams disagree with most particles and skipping would discard the evidence).
+  /// `mean_pz` (optional) receives each particle's arithmetic mean of the per-beam pz over
+  /// the beams used: a bounded, outlier-tolerant agreement score in (0, 1] that the filter's
+  /// recovery statistic averages (a few occluded beams lower it a little; a wrong pose, a lot).
   void evaluate(const PlanarScan& scan, const ParticleSet& particles, bool converged,
-                std::vector<double>* likelihood, bool* log_domain) const;
+                std::vector<double>* likelihood, bool* log_domain,
+                std::vector<double>* mean_pz = nullptr) const;
 
   /// Beams left out by the last beam-skipping evaluation (likelihood_field_prob).
   std::size_t lastSkippedBeams() const { return last_skipped_; }
@@ -101,15 +114,15 @@ class SensorModel {
   double beamProbability(double r, double expected, double range_max) const;
 
  private:
-  void evaluateField(const PlanarScan& scan, const ParticleSet& particles,
-                     std::vector<double>* out) const;
+  void evaluateField(const PlanarScan& scan, const ParticleSet& particles, std::vector<double>* out,
+                     std::vector<double>* mean_pz) const;
   void evaluateFieldProb(const PlanarScan& scan, const ParticleSet& particles, bool converged,
-                         std::vector<double>* out) const;
+                         std::vector<double>* out, std::vector<double>* mean_pz) const;
   /// Per-cell tables of the likelihood-field terms (pz^3 and log pz), rebuilt when the map,
   /// the parameters or the scan's range_max change.
   void refreshTables(double range_max) const;
-  void evaluateBeam(const PlanarScan& scan, const ParticleSet& particles,
-                    std::vector<double>* out) const;
+  void evaluateBeam(const PlanarScan& scan, const ParticleSet& particles, std::vector<double>* out,
+                    std::vector<double>* mean_pz) const;
 
   LaserModelParams params_;
   const LikelihoodMap* map_;
@@ -119,7 +132,8 @@ class SensorModel {
   mutable bool tables_stale_ = true;
   mutable std::vector<float> cube_table_;  ///< pz^3 per cell (likelihood_field)
   mutable std::vector<float> log_table_;   ///< log pz per cell (likelihood_field_prob)
-  mutable float cube_outside_ = 0.0f, log_outside_ = 0.0f;
+  mutable std::vector<float> pz_table_;    ///< pz per cell (the agreement score)
+  mutable float cube_outside_ = 0.0f, log_outside_ = 0.0f, pz_outside_ = 0.0f;
   mutable std::vector<float> scratch_;  ///< per (particle, beam) pz for beam skipping
 };
 

@@ -1,0 +1,470 @@
+// The Monte Carlo localiser as a whole: determinism, initialisation, update gating, global
+// localisation and kidnapping on a small synthetic map, KLD adaptation and parameter handling.
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "whereami/map/occupancy_grid.hpp"
+#include "whereami/mcl/mcl.hpp"
+
+using whereami::geometry::normalizeAngle;
+using whereami::geometry::Pose2;
+using whereami::map::OccupancyGrid;
+using namespace whereami::mcl;
+
+namespace {
+
+constexpr double kRes = 0.05;
+
+void fillBox(OccupancyGrid* g, double x0, double y0, double x1, double y1, int8_t v) {
+  for (int cy = static_cast<int>(std::lround(y0 / kRes)); cy < std::lround(y1 / kRes); ++cy) {
+    for (int cx = static_cast<int>(std::lround(x0 / kRes)); cx < std::lround(x1 / kRes); ++cx) {
+      g->at(cx, cy) = v;
+    }
+  }
+}
+
+// A 6 x 4 m room (0.05 m cells, one-cell walls) with obstacles that break every symmetry: a box
+// inside the robot's circular path, a wall stub from the bottom, two pillars and a corner
+// block. `pillar_dx` shifts the large pillar (a slightly different map of the same size).
+OccupancyGrid roomGrid(double pillar_dx = 0.0) {
+  OccupancyGrid g(120, 80, kRes, Pose2{}, OccupancyGrid::kFree);
+  const int8_t occ = OccupancyGrid::kOccupied;
+  fillBox(&g, 0.0, 0.0, 6.0, 0.05, occ);
+  fillBox(&g, 0.0, 3.95, 6.0, 4.0, occ);
+  fillBox(&g, 0.0, 0.0, 0.05, 4.0, occ);
+  fillBox(&g, 5.95, 0.0, 6.0, 4.0, occ);
+  fillBox(&g, 1.7, 1.6, 2.2, 2.3, occ);                          // inside the path
+  fillBox(&g, 3.9, 0.0, 4.0, 1.5, occ);                          // wall stub
+  fillBox(&g, 4.8 + pillar_dx, 2.8, 5.1 + pillar_dx, 3.1, occ);  // large pillar
+  fillBox(&g, 5.4, 0.6, 5.6, 0.8, occ);                          // small pillar
+  fillBox(&g, 0.0, 3.4, 0.5, 4.0, occ);                          // corner block
+  return g;
+}
+
+// The robot drives a regular polygon: each step 0.15 m straight on, then a 0.125 rad left
+// turn (circumradius 0.15 / (2 sin 0.0625) = 1.2 m around about (2.07, 2.0)). Every step is
+// one filter update (update_min_d = 0.1 m).
+const Pose2 kStep{0.15, 0.0, 0.125};
+const Pose2 kPathStart{2.0, 0.8, 0.0};
+
+Pose2 pathCentre() {
+  const double half = kStep.yaw / 2, r = kStep.x / (2 * std::sin(half));
+  Pose2 c;
+  kPathStart.transformPoint(kStep.x / 2, r * std::cos(half), &c.x, &c.y);
+  return c;
+}
+
+// A simulated laser at the robot's centre: `beams` readings over a full turn, exact ranges
+// cast in the true map.
+PlanarScan scanAt(const LikelihoodMap& truth, const Pose2& pose, int beams = 90,
+                  double range_max = 8.0) {
+  PlanarScan s;
+  s.range_max = range_max;
+  for (int k = 0; k < beams; ++k) {
+    const double b = -M_PI + 2 * M_PI * k / beams;
+    s.bearing.push_back(b);
+    s.range.push_back(truth.castRay(pose.x, pose.y, pose.yaw + b, range_max));
+  }
+  return s;
+}
+
+// The odometry frame: any fixed transform of the map frame; exact odometry.
+const Pose2 kOdomInMap{0.3, -0.2, 0.4};
+Pose2 odomOf(const Pose2& truth) { return kOdomInMap.inverse().compose(truth); }
+
+double positionError(const Estimate& e, const Pose2& truth) {
+  return std::hypot(e.pose.x - truth.x, e.pose.y - truth.y);
+}
+double yawError(const Estimate& e, const Pose2& truth) {
+  return std::fabs(normalizeAngle(e.pose.yaw - truth.yaw));
+}
+
+MclParams defaultParams() {
+  MclParams p;
+  p.filter.kld.max_particles = 5000;
+  p.filter.kld.min_particles = 100;
+  p.filter.recovery_alpha_slow = 0.001;
+  p.filter.recovery_alpha_fast = 0.1;
+  p.filter.global_particles = 0;  // max_particles
+  return p;
+}
+
+bool sameParticles(const ParticleSet& a, const ParticleSet& b) {
+  return a.x == b.x && a.y == b.y && a.yaw == b.yaw && a.weight == b.weight;
+}
+
+struct Room {
+  OccupancyGrid grid = roomGrid();
+  LikelihoodMap truth{grid};
+};
+
+}  // namespace
+
+TEST(MclWorld, ThePathStaysInFreeSpace) {
+  // A precondition of the tests below, checked rather than assumed.
+  Room room;
+  Pose2 p = kPathStart;
+  const Pose2 c = pathCentre();
+  for (int k = 0; k < 60; ++k, p = p.compose(kStep)) {
+    ASSERT_TRUE(room.truth.isFreeAt(p.x, p.y)) << k;
+    ASSERT_GT(room.truth.obstacleDistanceAt(p.x, p.y), 0.3) << k;
+    ASSERT_NEAR(std::hypot(p.x - c.x, p.y - c.y), 1.2, 0.01) << k;
+  }
+}
+
+TEST(Mcl, SameSeedGivesIdenticalParticlesAndADifferentSeedDoesNot) {
+  Room room;
+  auto run = [&](std::uint64_t seed) {
+    Mcl f(defaultParams(), seed);
+    f.setMap(room.grid);
+    f.globalLocalisation();
+    Pose2 truth = kPathStart;
+    for (int k = 0; k < 6; ++k, truth = truth.compose(kStep)) {
+      f.update(odomOf(truth), scanAt(room.truth, truth));
+    }
+    return f.particles();
+  };
+  const ParticleSet a = run(7), b = run(7), c = run(8);
+  ASSERT_FALSE(a.empty());
+  EXPECT_TRUE(sameParticles(a, b));
+  EXPECT_FALSE(sameParticles(a, c));
+}
+
+TEST(Mcl, InitialiseDrawsMaxParticlesFromTheGaussian) {
+  Room room;
+  MclParams p = defaultParams();
+  Mcl f(p, 1);
+  f.setMap(room.grid);
+  Eigen::Matrix3d cov;
+  cov << 0.04, 0.01, 0.0,  //
+      0.01, 0.02, 0.005,   //
+      0.0, 0.005, 0.03;
+  const Pose2 mean{1.0, 1.0, 0.5};
+  std::string why;
+  ASSERT_TRUE(f.initialise(mean, cov, &why)) << why;
+  const ParticleSet& s = f.particles();
+  ASSERT_EQ(s.size(), p.filter.kld.max_particles);
+  const double n = static_cast<double>(s.size());
+  Eigen::Vector3d m = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    m += Eigen::Vector3d(s.x[i], s.y[i], normalizeAngle(s.yaw[i] - mean.yaw));
+    EXPECT_DOUBLE_EQ(s.weight[i], 1.0 / n);
+  }
+  m /= n;
+  Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const Eigen::Vector3d d =
+        Eigen::Vector3d(s.x[i], s.y[i], normalizeAngle(s.yaw[i] - mean.yaw)) - m;
+    c += d * d.transpose() / (n - 1);
+  }
+  // 5 standard errors of a mean (sqrt(var / n)) and of a covariance entry.
+  EXPECT_NEAR(m.x(), mean.x, 5 * std::sqrt(cov(0, 0) / n));
+  EXPECT_NEAR(m.y(), mean.y, 5 * std::sqrt(cov(1, 1) / n));
+  EXPECT_NEAR(m.z(), 0.0, 5 * std::sqrt(cov(2, 2) / n));
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      EXPECT_NEAR(c(i, j), cov(i, j),
+                  5 * std::sqrt((cov(i, i) * cov(j, j) + cov(i, j) * cov(i, j)) / n));
+    }
+  }
+  EXPECT_TRUE(f.estimate().valid);
+  EXPECT_EQ(f.injectionProbability(), 0.0);
+}
+
+TEST(Mcl, InitialiseRejectsBadCovariancesAndOffMapPosesAndChangesNothing) {
+  Room room;
+  Mcl f(defaultParams(), 2);
+  f.setMap(room.grid);
+  f.globalLocalisation();
+  const ParticleSet before = f.particles();
+  const Estimate estimate_before = f.estimate();
+  const Eigen::Matrix3d ok = Eigen::Vector3d(0.1, 0.1, 0.05).asDiagonal();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  struct Case {
+    const char* what;
+    Pose2 mean;
+    Eigen::Matrix3d cov;
+  };
+  std::vector<Case> cases;
+  Eigen::Matrix3d asym = ok;
+  asym(0, 1) = 0.02;  // (1, 0) stays 0
+  cases.push_back({"not symmetric", {1.0, 1.0, 0.0}, asym});
+  Eigen::Matrix3d indefinite = ok;
+  indefinite(0, 1) = indefinite(1, 0) = 0.2;  // eigenvalues of the xy block -0.1 and 0.3
+  cases.push_back({"negative eigenvalue", {1.0, 1.0, 0.0}, indefinite});
+  Eigen::Matrix3d negative = ok;
+  negative(2, 2) = -0.01;
+  cases.push_back({"negative variance", {1.0, 1.0, 0.0}, negative});
+  Eigen::Matrix3d with_nan = ok;
+  with_nan(2, 2) = nan;
+  cases.push_back({"NaN", {1.0, 1.0, 0.0}, with_nan});
+  cases.push_back({"outside the map", {10.0, 1.0, 0.0}, ok});
+  cases.push_back({"outside the map (negative)", {-0.5, 1.0, 0.0}, ok});
+  cases.push_back({"NaN pose", {nan, 1.0, 0.0}, ok});
+  for (const auto& c : cases) {
+    std::string why;
+    EXPECT_FALSE(f.initialise(c.mean, c.cov, &why)) << c.what;
+    EXPECT_FALSE(why.empty()) << c.what;
+    EXPECT_TRUE(sameParticles(f.particles(), before)) << c.what;
+    EXPECT_EQ(f.estimate().pose.x, estimate_before.pose.x) << c.what;
+    EXPECT_EQ(f.estimate().clusters, estimate_before.clusters) << c.what;
+  }
+  // A zero covariance is positive semi-definite: every particle at the mean.
+  ASSERT_TRUE(f.initialise({1.0, 1.0, 0.3}, Eigen::Matrix3d::Zero()));
+  for (std::size_t i = 0; i < f.particles().size(); ++i) {
+    ASSERT_EQ(f.particles().pose(i).x, 1.0);
+    ASSERT_NEAR(f.particles().pose(i).yaw, 0.3, 1e-15);  // through normalizeAngle
+  }
+}
+
+TEST(Mcl, GlobalLocalisationFillsTheFreeCells) {
+  Room room;
+  for (std::size_t global : {std::size_t{0}, std::size_t{1234}}) {
+    MclParams p = defaultParams();
+    p.filter.global_particles = global;
+    Mcl f(p, 3);
+    EXPECT_THROW(f.globalLocalisation(), std::logic_error);  // no map yet
+    f.setMap(room.grid);
+    f.globalLocalisation();
+    const std::size_t expected = global == 0 ? p.filter.kld.max_particles : global;
+    ASSERT_EQ(f.particles().size(), expected);
+    double sum = 0.0;
+    for (std::size_t i = 0; i < f.particles().size(); ++i) {
+      const Pose2 q = f.particles().pose(i);
+      int cx, cy;
+      ASSERT_TRUE(room.grid.worldToCell(q.x, q.y, &cx, &cy));
+      ASSERT_EQ(room.grid.at(cx, cy), OccupancyGrid::kFree) << q.x << "," << q.y;
+      sum += f.particles().weight[i];
+    }
+    EXPECT_NEAR(sum, 1.0, 1e-9);
+    EXPECT_FALSE(f.estimate().converged);
+  }
+}
+
+TEST(Mcl, UpdatesOnlyAfterEnoughMotionOrWhenForced) {
+  Room room;
+  MclParams p = defaultParams();  // update_min_d 0.1 m, update_min_a 0.2 rad
+  Mcl f(p, 4);
+  f.setMap(room.grid);
+  const Pose2 truth{1.0, 1.0, 0.0};
+  ASSERT_TRUE(f.initialise(truth, Eigen::Vector3d(0.01, 0.01, 0.01).asDiagonal()));
+  const PlanarScan scan = scanAt(room.truth, truth);
+  // The first scan after initialisation always updates, motion or not.
+  EXPECT_TRUE(f.update({0.0, 0.0, 0.0}, scan).updated);
+  auto expectNoUpdate = [&](const Pose2& odom, const char* what) {
+    const ParticleSet before = f.particles();
+    EXPECT_FALSE(f.update(odom, scan).updated) << what;
+    EXPECT_TRUE(sameParticles(f.particles(), before)) << what;  // not even moved
+  };
+  expectNoUpdate({0.0, 0.0, 0.0}, "no motion");
+  expectNoUpdate({0.05, 0.0, 0.0}, "5 cm");
+  expectNoUpdate({0.0, 0.0, 0.15}, "0.15 rad");
+  // 0.11 m from the last update's pose (the skipped ones do not move the reference).
+  EXPECT_TRUE(f.update({0.11, 0.0, 0.0}, scan).updated);
+  expectNoUpdate({0.11, 0.0, 0.1}, "0.1 rad");
+  expectNoUpdate({0.11, 0.0, -0.1}, "-0.1 rad");
+  EXPECT_TRUE(f.update({0.11, 0.0, -0.25}, scan).updated);  // 0.25 rad
+  EXPECT_TRUE(f.update({0.11, 0.0, -0.25}, scan, true).updated);
+  expectNoUpdate({0.11, 0.0, -0.25}, "no motion after a forced update");
+  // Re-initialising makes the next scan update again.
+  f.globalLocalisation();
+  EXPECT_TRUE(f.update({0.11, 0.0, -0.25}, scan).updated);
+  expectNoUpdate({0.11, 0.0, -0.25}, "no motion after the first scan");
+}
+
+TEST(Mcl, NoUpdateWithoutAMapOrParticles) {
+  Room room;
+  Mcl f(defaultParams(), 5);
+  const PlanarScan scan = scanAt(room.truth, {1.0, 1.0, 0.0});
+  EXPECT_FALSE(f.update({0, 0, 0}, scan, true).updated);
+  f.setMap(room.grid);
+  EXPECT_FALSE(f.initialised());
+  EXPECT_FALSE(f.update({0, 0, 0}, scan, true).updated);
+  EXPECT_FALSE(f.estimate().valid);
+}
+
+TEST(Mcl, AScanWithoutUsableBeamsDoesNotChangeTheWeights) {
+  Room room;
+  Mcl f(defaultParams(), 6);
+  f.setMap(room.grid);
+  const Pose2 truth{1.0, 1.0, 0.0};
+  ASSERT_TRUE(f.initialise(truth, Eigen::Vector3d(0.02, 0.02, 0.02).asDiagonal()));
+  PlanarScan blind = scanAt(room.truth, truth);
+  std::fill(blind.range.begin(), blind.range.end(), blind.range_max);  // all max readings
+  f.update({0.0, 0.0, 0.0}, scanAt(room.truth, truth));                // the first update
+  const ParticleSet before = f.particles();
+  // Moved 0.2 m: due, but likelihood_field ignores max readings: motion only.
+  const UpdateResult r = f.update({0.2, 0.0, 0.0}, blind);
+  EXPECT_FALSE(r.updated);
+  EXPECT_FALSE(r.resampled);
+  EXPECT_EQ(f.particles().weight, before.weight);
+  EXPECT_NE(f.particles().x, before.x);  // the motion was applied
+  // An empty scan is no evidence either.
+  PlanarScan empty;
+  EXPECT_FALSE(f.update({0.4, 0.0, 0.0}, empty).updated);
+  // The beam model does use max readings.
+  MclParams p = defaultParams();
+  p.laser.type = LaserModelType::kBeam;
+  f.setParams(p);
+  EXPECT_TRUE(f.update({0.6, 0.0, 0.0}, blind).updated);
+}
+
+TEST(Mcl, ConvergesFromAUniformStartAndKldShrinksTheSet) {
+  Room room;
+  MclParams p = defaultParams();
+  Mcl f(p, 11);
+  f.setMap(room.grid);
+  f.globalLocalisation();
+  Pose2 truth = kPathStart;
+  std::size_t spread_count = 0;
+  double converged_count = 0.0;  // mean over the last 10 updates
+  int converged_at = -1;
+  for (int k = 0; k < 60; ++k, truth = truth.compose(kStep)) {
+    const UpdateResult r = f.update(odomOf(truth), scanAt(room.truth, truth));
+    ASSERT_TRUE(r.updated) << k;
+    if (k == 0) spread_count = f.particles().size();
+    if (k >= 50) converged_count += f.particles().size() / 10.0;
+    const Estimate& e = f.estimate();
+    if (converged_at < 0 && e.converged && positionError(e, truth) < 0.2 &&
+        yawError(e, truth) < 0.2) {
+      converged_at = k;
+    }
+  }
+  // Truth here is the pose of the last scan fed in.
+  truth = truth.compose(kStep.inverse());
+  const Estimate& e = f.estimate();
+  EXPECT_GE(converged_at, 0);
+  EXPECT_LT(converged_at, 40);
+  EXPECT_TRUE(e.converged);
+  EXPECT_LT(positionError(e, truth), 0.2) << e.pose.x << "," << e.pose.y;
+  EXPECT_LT(yawError(e, truth), 0.2) << e.pose.yaw;
+  // While spread over the room the set needs (nearly) max_particles; converged, a fraction
+  // (~1300 here: the motion noise keeps ~10-20 bins of 0.5 m / 10 degrees occupied).
+  EXPECT_GE(spread_count, p.filter.kld.max_particles * 9 / 10);
+  EXPECT_LT(converged_count, 0.4 * spread_count);
+  EXPECT_GE(f.particles().size(), p.filter.kld.min_particles);
+}
+
+TEST(Mcl, RecoversFromKidnapping) {
+  Room room;
+  MclParams p = defaultParams();  // recovery on: alpha_slow 0.001, alpha_fast 0.1
+  Mcl f(p, 12);
+  f.setMap(room.grid);
+  // Tracking from a known start, so that w_slow is seeded with the tracking likelihood. (After
+  // a global start it is seeded with the spread set's much lower one and, at alpha_slow =
+  // 0.001, needs thousands of updates to catch up; until then a drop of w_fast after a
+  // kidnapping need not reach below it. amcl behaves the same.)
+  Pose2 truth = kPathStart;
+  ASSERT_TRUE(f.initialise(truth, Eigen::Vector3d(0.01, 0.01, 0.01).asDiagonal()));
+  Pose2 odom = odomOf(truth);
+  for (int k = 0; k < 40; ++k) {
+    f.update(odom, scanAt(room.truth, truth));
+    truth = truth.compose(kStep);
+    odom = odom.compose(kStep);
+  }
+  ASSERT_TRUE(f.estimate().converged);
+  ASSERT_LT(positionError(f.estimate(), truth.compose(kStep.inverse())), 0.2);
+  EXPECT_LT(f.injectionProbability(), 0.05);  // tracking well: (almost) no injection
+  // Kidnap: the robot is carried half way round its path (rotated by pi about the path's
+  // centre, so it keeps driving the same polygon); the odometry notices nothing.
+  const Pose2 c = pathCentre();
+  truth = {2 * c.x - truth.x, 2 * c.y - truth.y, normalizeAngle(truth.yaw + M_PI)};
+  double max_injection = 0.0;
+  std::size_t injected = 0;
+  int recovered_at = -1;
+  for (int k = 0; k < 150; ++k) {
+    const UpdateResult r = f.update(odom, scanAt(room.truth, truth));
+    injected += r.injected;
+    max_injection = std::max(max_injection, f.injectionProbability());
+    const Estimate& e = f.estimate();
+    const bool good = e.converged && positionError(e, truth) < 0.2 && yawError(e, truth) < 0.2;
+    if (good && recovered_at < 0) recovered_at = k;
+    if (!good) recovered_at = -1;  // must stay recovered to the end
+    truth = truth.compose(kStep);
+    odom = odom.compose(kStep);
+  }
+  EXPECT_GT(max_injection, 0.0);
+  EXPECT_GT(injected, 0u);
+  EXPECT_GE(recovered_at, 0) << "not recovered (or lost again) within 150 updates";
+  EXPECT_LT(recovered_at, 120);
+}
+
+TEST(Mcl, SetParamsRejectsInvalidParametersAndKeepsTheOldOnes) {
+  const MclParams good = defaultParams();
+  Mcl f(good, 13);
+  std::vector<void (*)(MclParams&)> bad = {
+      [](MclParams& p) { p.filter.kld.min_particles = 0; },
+      [](MclParams& p) { p.filter.kld.max_particles = p.filter.kld.min_particles - 1; },
+      [](MclParams& p) { p.filter.kld.epsilon = 0.0; },
+      [](MclParams& p) { p.filter.kld.z = 0.0; },
+      [](MclParams& p) { p.filter.kld.bins.yaw = -0.1; },
+      [](MclParams& p) { p.filter.update_min_d = -0.1; },
+      [](MclParams& p) { p.filter.update_min_a = std::numeric_limits<double>::quiet_NaN(); },
+      [](MclParams& p) { p.filter.resample_interval = 0; },
+      [](MclParams& p) { p.filter.recovery_alpha_slow = 1.5; },
+      [](MclParams& p) { p.filter.recovery_alpha_fast = p.filter.recovery_alpha_slow; },
+      [](MclParams& p) { p.filter.converged_min_weight = 1.5; },
+      [](MclParams& p) { p.filter.converged_max_xy_stddev = 0.0; },
+      [](MclParams& p) { p.motion.alpha2 = -1.0; },
+      [](MclParams& p) { p.laser.sigma_hit = 0.0; },
+  };
+  for (std::size_t k = 0; k < bad.size(); ++k) {
+    MclParams p = good;
+    p.filter.kld.max_particles = 777;  // a visible change, were it accepted
+    bad[k](p);
+    EXPECT_THROW(f.setParams(p), std::invalid_argument) << "case " << k;
+    EXPECT_EQ(f.params().filter.kld.max_particles, good.filter.kld.max_particles) << k;
+    EXPECT_EQ(f.params().laser.sigma_hit, good.laser.sigma_hit) << k;
+    EXPECT_EQ(f.params().motion.alpha2, good.motion.alpha2) << k;
+    EXPECT_THROW(Mcl(p, 1), std::invalid_argument) << "case " << k;
+  }
+  MclParams changed = good;
+  changed.filter.kld.max_particles = 777;
+  EXPECT_NO_THROW(f.setParams(changed));
+  EXPECT_EQ(f.params().filter.kld.max_particles, 777u);
+}
+
+TEST(Mcl, SetMapRejectsMapsWithoutFreeCellsAndKeepsTheOldOne) {
+  Mcl f(defaultParams(), 14);
+  EXPECT_FALSE(f.hasMap());
+  f.setMap(roomGrid());
+  ASSERT_TRUE(f.hasMap());
+  EXPECT_THROW(f.setMap(OccupancyGrid(10, 10, 0.05, Pose2{}, OccupancyGrid::kOccupied)),
+               std::invalid_argument);
+  EXPECT_THROW(f.setMap(OccupancyGrid(10, 10, 0.05, Pose2{}, OccupancyGrid::kUnknown)),
+               std::invalid_argument);
+  EXPECT_THROW(f.setMap(OccupancyGrid(10, 10, 0.05, Pose2{}, 50)), std::invalid_argument);
+  EXPECT_THROW(f.setMap(OccupancyGrid{}), std::invalid_argument);
+  EXPECT_TRUE(f.hasMap());
+  EXPECT_EQ(f.map().width(), 120);
+  EXPECT_EQ(f.map().height(), 80);
+}
+
+// Regression (see LikelihoodField.ANewMapAtTheSameAddressIsUsed): replacing the map must change
+// what the sensor model sees; its tables were once keyed on the map's address, and the third map
+// here is (with glibc) allocated where the first one was.
+TEST(Mcl, SwitchingMapsUsesTheNewMap) {
+  const Pose2 pose{4.5, 2.5, 0.3};
+  const PlanarScan scan = scanAt(LikelihoodMap(roomGrid()), pose);
+  auto firstWavg = [&](Mcl* f) {
+    EXPECT_TRUE(f->initialise(pose, Eigen::Matrix3d::Zero()));
+    return f->update({0, 0, 0}, scan).w_avg;
+  };
+  Mcl fresh(defaultParams(), 15);
+  fresh.setMap(roomGrid(0.5));  // the large pillar 0.5 m further on
+  const double expected = firstWavg(&fresh);
+  Mcl f(defaultParams(), 15);
+  f.setMap(roomGrid());
+  const double original = firstWavg(&f);
+  ASSERT_GT(std::fabs(original - expected), 1e-3);  // the maps differ where the scan looks
+  f.setMap(roomGrid(0.25));
+  f.setMap(roomGrid(0.5));
+  EXPECT_NEAR(firstWavg(&f), expected, 1e-12);
+}
