@@ -66,6 +66,7 @@ void Mcl::setMap(const map::OccupancyGrid& grid) {
 
 void Mcl::resetRecovery() {
   have_averages_ = false;
+  averaged_updates_ = 0;
   w_slow_ = w_fast_ = 0.0;
   first_update_pending_ = true;
   updates_since_resample_ = 0;
@@ -102,6 +103,7 @@ bool Mcl::initialise(const Pose2& mean, const Eigen::Matrix3d& cov, std::string*
   particles_.setUniformWeights();
   belief_count_ = n;
   resetRecovery();
+  global_start_ = false;
   refreshEstimate();
   return true;
 }
@@ -115,6 +117,7 @@ void Mcl::globalLocalisation() {
   particles_.setUniformWeights();
   belief_count_ = n;
   resetRecovery();
+  global_start_ = true;
   refreshEstimate();
 }
 
@@ -178,17 +181,33 @@ UpdateResult Mcl::update(const Pose2& odom_pose, const PlanarScan& scan, bool fo
   result.w_avg = per_beam;
   if (total > 0.0 && std::isfinite(per_beam) && per_beam > 0.0) {
     if (!have_averages_) {
-      // The long-term average starts at the agreement of a perfectly explained scan, not at
-      // this first scan's: after a global start that would be the spread set's low value, and
-      // a set that then converges on the wrong place would never be found out.
+      // After a global start the long-term average starts at the agreement of a perfectly
+      // explained scan, not at this first scan's (the spread set's low value): a set that then
+      // converges on the wrong place is found out. After an initial pose it starts at the
+      // first scan's, as amcl's: a spread around a given pose is not a lost robot.
       w_fast_ = per_beam;
       w_slow_ =
-          std::max(per_beam, std::min(1.0, sensor_.fieldBeamProbability(0.0, scan.range_max)));
+          global_start_
+              ? std::max(per_beam, std::min(1.0, sensor_.fieldBeamProbability(0.0, scan.range_max)))
+              : per_beam;
       have_averages_ = true;
     } else {
-      w_slow_ += f.recovery_alpha_slow * (per_beam - w_slow_);
+      // Warm-up: over its first few (kWarmUp) updates w_slow is the plain mean of the updates
+      // so far, so the first scan's value, taken while the set is still spread round the
+      // initial pose, does not linger. After a global start w_slow does not warm up: it starts
+      // at, and slowly leaves, the value of a perfect scan.
+      constexpr std::size_t kWarmUp = 10;
+      ++averaged_updates_;
+      const double k = static_cast<double>(averaged_updates_ + 1);
+      const double a_slow = global_start_ || averaged_updates_ > kWarmUp
+                                ? f.recovery_alpha_slow
+                                : std::max(f.recovery_alpha_slow, 1.0 / k);
+      w_slow_ += a_slow * (per_beam - w_slow_);
       w_fast_ += f.recovery_alpha_fast * (per_beam - w_fast_);
     }
+    // Until the set has converged the agreement rises as it narrows: let the long-term average
+    // rise with it, or it stays at the spread set's level and a later loss goes unnoticed.
+    if (!estimate_.converged) w_slow_ = std::max(w_slow_, w_fast_);
   }
 
   if (++updates_since_resample_ >= f.resample_interval) {

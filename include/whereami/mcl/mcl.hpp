@@ -128,7 +128,9 @@ class Mcl {
   int updates_since_resample_ = 0;
   bool have_averages_ = false;
   double w_slow_ = 0.0, w_fast_ = 0.0;
-  std::size_t belief_count_ = 0;  ///< particles [0, belief_count_) are not freshly injected
+  std::size_t averaged_updates_ = 0;  ///< updates since the averages were seeded
+  bool global_start_ = false;         ///< the set was last (re)initialised globally
+  std::size_t belief_count_ = 0;      ///< particles [0, belief_count_) are not freshly injected
 };
 
 }  // namespace whereami::mcl
