@@ -26,6 +26,8 @@
   <depend>tf2</depend>
   <depend>tf2_ros</depend>
   <depend>tf2_geometry_msgs</depend>
+  <depend>message_filters</depend>
+  <depend>dynamic_reconfigure</depend>
 
   <!-- ROS-free core -->
   <depend>yaml-cpp</depend>

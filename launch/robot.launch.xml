@@ -35,8 +35,15 @@
     <param name="publish_frequency" value="50.0"/>
   </node>
 
+  <!-- The localiser starts from the spawn pose (x, y, yaw; 0 when not given, the worlds'
+       usual spawn) with amcl's default initial covariance. -->
   <group if="$(eval localiser in ('mcl', 'ekf'))">
-    <include file="$(find whereami)/launch/$(arg localiser).launch.xml"/>
+    <include file="$(find whereami)/launch/$(arg localiser).launch.xml">
+      <arg name="x" value="$(eval arg('x') if arg('x') != '' else 0.0)"/>
+      <arg name="y" value="$(eval arg('y') if arg('y') != '' else 0.0)"/>
+      <arg name="yaw" value="$(eval arg('yaw') if arg('yaw') != '' else 0.0)"/>
+      <arg name="seed" value="$(arg seed)"/>
+    </include>
   </group>
   <group if="$(arg navigation)">
     <include file="$(find whereami)/launch/navigation.launch.xml"/>

@@ -6,8 +6,6 @@ import os
 import subprocess
 import sys
 import tempfile
-import threading
-import time
 import unittest
 
 import rospy
@@ -20,55 +18,7 @@ from std_srvs.srv import Empty
 from whereami.msg import Contacts
 from whereami.srv import Teleport
 
-WALL_TIMEOUT = 60.0  # s of wall time for any one condition
-
-
-def yaw_of(q):
-    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
-
-
-def pose_of(odom_msg):
-    p = odom_msg.pose.pose
-    return (p.position.x, p.position.y, yaw_of(p.orientation))
-
-
-def relative(a, b):
-    """b expressed in a's frame (a^-1 * b) for planar poses (x, y, yaw)."""
-    dx, dy = b[0] - a[0], b[1] - a[1]
-    c, s = math.cos(a[2]), math.sin(a[2])
-    dyaw = math.atan2(math.sin(b[2] - a[2]), math.cos(b[2] - a[2]))
-    return (c * dx + s * dy, -s * dx + c * dy, dyaw)
-
-
-class Recorder:
-    """Keeps every message of a topic, and lets a test wait for a condition on them."""
-
-    def __init__(self, topic, cls):
-        self.msgs = []
-        self.cond = threading.Condition()
-        self.sub = rospy.Subscriber(topic, cls, self._cb, queue_size=10000)
-
-    def _cb(self, msg):
-        with self.cond:
-            self.msgs.append(msg)
-            self.cond.notify_all()
-
-    def wait_for(self, predicate, what, timeout=WALL_TIMEOUT):
-        with self.cond:
-            ok = self.cond.wait_for(lambda: predicate(self.msgs), timeout)
-        assert ok, "timed out waiting for %s on %s" % (what, self.sub.name)
-        return self.msgs[-1]
-
-    def latest(self):
-        return self.wait_for(lambda m: len(m) > 0, "a message")
-
-
-def wait_sim_time(t, timeout=WALL_TIMEOUT):
-    """Block until sim time reaches t (polling the clock), failing after `timeout` wall s."""
-    t0 = time.time()
-    while rospy.Time.now().to_sec() < t:
-        assert time.time() - t0 < timeout, "sim time did not reach %.1f s" % t
-        rospy.rostime.wallsleep(0.002)
+from sim_helpers import WALL_TIMEOUT, Recorder, pose_of, relative, wait_sim_time
 
 
 class WorldTest(unittest.TestCase):

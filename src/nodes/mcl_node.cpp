@@ -1,0 +1,526 @@
+// mcl: adaptive Monte Carlo localisation with ROS amcl's interface (docs/mcl.md).
+// In: scan (through a tf message filter on the odom frame), initialpose, map (or the
+// static_map service). Out: amcl_pose, particlecloud, ~status, tf map->odom. Services:
+// global_localization, request_nomotion_update, set_map. Params: dynamic_reconfigure
+// (cfg/MCL.cfg) plus initial_pose_*, initial_cov_*, use_map_topic, first_map_only, seed.
+// The filter itself is whereami::mcl::Mcl; this file only moves data between it and ROS.
+#include <dynamic_reconfigure/server.h>
+#include <geometry_msgs/PoseArray.h>
+#include <geometry_msgs/PoseWithCovarianceStamped.h>
+#include <message_filters/subscriber.h>
+#include <nav_msgs/GetMap.h>
+#include <nav_msgs/OccupancyGrid.h>
+#include <nav_msgs/SetMap.h>
+#include <ros/ros.h>
+#include <sensor_msgs/LaserScan.h>
+#include <std_srvs/Empty.h>
+#include <tf2/exceptions.h>
+#include <tf2_geometry_msgs/tf2_geometry_msgs.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/message_filter.h>
+#include <tf2_ros/transform_broadcaster.h>
+#include <tf2_ros/transform_listener.h>
+#include <whereami/LocaliserStatus.h>
+#include <whereami/MCLConfig.h>
+
+#include <Eigen/Eigenvalues>
+#include <boost/make_shared.hpp>
+#include <boost/optional.hpp>
+#include <cmath>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "whereami/mcl/mcl.hpp"
+#include "whereami/ros/conversions.hpp"
+#include "whereami/ros/laser_scan.hpp"
+
+namespace {
+
+using whereami::geometry::Pose2;
+namespace mcl = whereami::mcl;
+namespace conv = whereami::ros_conv;
+
+/// The filter's parameters from a dynamic_reconfigure config (the one place they are read).
+mcl::MclParams toParams(const whereami::MCLConfig& c) {
+  mcl::MclParams p;
+  auto& f = p.filter;
+  if (c.min_particles < 1) throw std::invalid_argument("min_particles must be >= 1");
+  if (c.max_particles < 1) throw std::invalid_argument("max_particles must be >= 1");
+  if (c.global_particles < 0) throw std::invalid_argument("global_particles must be >= 0");
+  f.kld.min_particles = static_cast<std::size_t>(c.min_particles);
+  f.kld.max_particles = static_cast<std::size_t>(c.max_particles);
+  f.kld.epsilon = c.kld_err;
+  f.kld.z = c.kld_z;
+  f.kld.bins = {c.kld_bin_x, c.kld_bin_y, c.kld_bin_yaw};
+  f.global_particles = static_cast<std::size_t>(c.global_particles);
+  f.update_min_d = c.update_min_d;
+  f.update_min_a = c.update_min_a;
+  f.resample_interval = c.resample_interval;
+  f.selective_resampling = c.selective_resampling;
+  f.recovery_alpha_slow = c.recovery_alpha_slow;
+  f.recovery_alpha_fast = c.recovery_alpha_fast;
+  f.converged_min_weight = c.converged_min_weight;
+  f.converged_max_xy_stddev = c.converged_max_xy_stddev;
+  f.converged_max_yaw_stddev = c.converged_max_yaw_stddev;
+  if (!mcl::parseOdomModelType(c.odom_model_type, &p.motion.type)) {
+    throw std::invalid_argument("odom_model_type '" + c.odom_model_type +
+                                "' is not diff, omni, diff-corrected or omni-corrected");
+  }
+  p.motion.alpha1 = c.odom_alpha1;
+  p.motion.alpha2 = c.odom_alpha2;
+  p.motion.alpha3 = c.odom_alpha3;
+  p.motion.alpha4 = c.odom_alpha4;
+  p.motion.alpha5 = c.odom_alpha5;
+  if (!mcl::parseLaserModelType(c.laser_model_type, &p.laser.type)) {
+    throw std::invalid_argument("laser_model_type '" + c.laser_model_type +
+                                "' is not beam, likelihood_field or likelihood_field_prob");
+  }
+  p.laser.z_hit = c.laser_z_hit;
+  p.laser.z_short = c.laser_z_short;
+  p.laser.z_max = c.laser_z_max;
+  p.laser.z_rand = c.laser_z_rand;
+  p.laser.sigma_hit = c.laser_sigma_hit;
+  p.laser.lambda_short = c.laser_lambda_short;
+  p.laser.likelihood_max_dist = c.laser_likelihood_max_dist;
+  p.laser.independent_beams = c.laser_independent_beams;
+  p.laser.do_beamskip = c.do_beamskip;
+  p.laser.beam_skip_distance = c.beam_skip_distance;
+  p.laser.beam_skip_threshold = c.beam_skip_threshold;
+  p.laser.beam_skip_error_threshold = c.beam_skip_error_threshold;
+  if (c.laser_max_beams < 1) throw std::invalid_argument("laser_max_beams must be >= 1");
+  if (!(c.transform_tolerance >= 0.0))
+    throw std::invalid_argument("transform_tolerance must be >= 0");
+  if (c.odom_frame_id.empty() || c.base_frame_id.empty() || c.global_frame_id.empty()) {
+    throw std::invalid_argument("odom_frame_id, base_frame_id and global_frame_id must be set");
+  }
+  mcl::validate(p);
+  return p;
+}
+
+Pose2 toPose2(const geometry_msgs::Transform& t) {
+  geometry_msgs::Pose p;
+  p.position.x = t.translation.x;
+  p.position.y = t.translation.y;
+  p.position.z = t.translation.z;
+  p.orientation = t.rotation;
+  return conv::fromPoseMsg(p);
+}
+
+geometry_msgs::Transform toTransform(const Pose2& p) {
+  const geometry_msgs::Pose m = conv::toPoseMsg(p);
+  geometry_msgs::Transform t;
+  t.translation.x = m.position.x;
+  t.translation.y = m.position.y;
+  t.translation.z = 0.0;
+  t.rotation = m.orientation;
+  return t;
+}
+
+class MclNode {
+ public:
+  MclNode() : pnh_("~"), tf_listener_(tf_buffer_), reconfigure_(pnh_) {
+    seed_ = static_cast<std::uint64_t>(pnh_.param("seed", 1));
+    use_map_topic_ = pnh_.param("use_map_topic", true);
+    first_map_only_ = pnh_.param("first_map_only", false);
+    readInitialPose();
+    reconfigure_.setCallback(
+        [this](whereami::MCLConfig& c, uint32_t level) { onReconfigure(c, level); });
+  }
+
+  /// Empty when the node can run; otherwise the fatal configuration error.
+  const std::string& fatal() const { return fatal_; }
+
+  void start() {
+    pose_pub_ = nh_.advertise<geometry_msgs::PoseWithCovarianceStamped>("amcl_pose", 2, true);
+    cloud_pub_ = nh_.advertise<geometry_msgs::PoseArray>("particlecloud", 2, true);
+    status_pub_ = pnh_.advertise<whereami::LocaliserStatus>("status", 10, true);
+    scan_sub_.subscribe(nh_, "scan", 100);
+    scan_filter_ = std::make_unique<tf2_ros::MessageFilter<sensor_msgs::LaserScan>>(
+        scan_sub_, tf_buffer_, config_.odom_frame_id, 100, nh_);
+    scan_filter_->registerCallback(
+        [this](const sensor_msgs::LaserScan::ConstPtr& s) { onScan(s); });
+    initial_pose_sub_ = nh_.subscribe("initialpose", 2, &MclNode::onInitialPose, this);
+    global_srv_ = nh_.advertiseService("global_localization", &MclNode::onGlobalLocalization, this);
+    nomotion_srv_ = nh_.advertiseService("request_nomotion_update", &MclNode::onNomotion, this);
+    set_map_srv_ = nh_.advertiseService("set_map", &MclNode::onSetMap, this);
+    if (use_map_topic_) {
+      map_sub_ = nh_.subscribe("map", 1, &MclNode::onMap, this);
+    } else {
+      map_timer_ = nh_.createWallTimer(ros::WallDuration(0.5),
+                                       [this](const ros::WallTimerEvent&) { requestStaticMap(); });
+      requestStaticMap();
+    }
+    ROS_INFO("mcl: %s model, %s odometry, %zu-%zu particles, recovery alphas %.4g / %.4g, seed %lu",
+             config_.laser_model_type.c_str(), config_.odom_model_type.c_str(),
+             params_.filter.kld.min_particles, params_.filter.kld.max_particles,
+             params_.filter.recovery_alpha_slow, params_.filter.recovery_alpha_fast,
+             static_cast<unsigned long>(seed_));
+  }
+
+ private:
+  void readInitialPose() {
+    initial_pose_.x = pnh_.param("initial_pose_x", 0.0);
+    initial_pose_.y = pnh_.param("initial_pose_y", 0.0);
+    initial_pose_.yaw = pnh_.param("initial_pose_a", 0.0);
+    initial_cov_ = Eigen::Matrix3d::Zero();
+    initial_cov_(0, 0) = pnh_.param("initial_cov_xx", 0.5 * 0.5);
+    initial_cov_(1, 1) = pnh_.param("initial_cov_yy", 0.5 * 0.5);
+    initial_cov_(2, 2) = pnh_.param("initial_cov_aa", (M_PI / 12.0) * (M_PI / 12.0));
+  }
+
+  void onReconfigure(whereami::MCLConfig& c, uint32_t level) {
+    try {
+      const mcl::MclParams p = toParams(c);
+      if (!filter_) {
+        filter_ = std::make_unique<mcl::Mcl>(p, seed_);
+      } else {
+        filter_->setParams(p);
+        if (c.odom_frame_id != config_.odom_frame_id && scan_filter_) {
+          scan_filter_->setTargetFrame(c.odom_frame_id);
+        }
+        ROS_INFO("mcl: parameters updated");
+      }
+      params_ = p;
+      config_ = c;
+    } catch (const std::invalid_argument& e) {
+      if (!filter_) {
+        fatal_ = std::string("parameter error: ") + e.what();
+        return;
+      }
+      ROS_ERROR("mcl: rejected the new parameters (%s); keeping the old ones", e.what());
+      c = config_;
+    }
+    (void)level;
+  }
+
+  void requestStaticMap() {
+    if (have_map_) {
+      map_timer_.stop();
+      return;
+    }
+    if (!ros::service::exists("static_map", false)) {
+      ROS_WARN_THROTTLE(10.0, "mcl: waiting for the static_map service");
+      return;
+    }
+    nav_msgs::GetMap srv;
+    if (ros::service::call("static_map", srv)) {
+      map_timer_.stop();
+      applyMap(srv.response.map);
+    }
+  }
+
+  void onMap(const nav_msgs::OccupancyGrid::ConstPtr& msg) {
+    if (first_map_only_ && have_map_) return;
+    applyMap(*msg);
+  }
+
+  bool applyMap(const nav_msgs::OccupancyGrid& msg) {
+    try {
+      filter_->setMap(conv::fromOccupancyGridMsg(msg));
+    } catch (const std::exception& e) {
+      ROS_ERROR("mcl: map rejected: %s (%u x %u cells); waiting for another", e.what(),
+                msg.info.width, msg.info.height);
+      return false;
+    }
+    if (!msg.header.frame_id.empty() && msg.header.frame_id != config_.global_frame_id) {
+      ROS_WARN("mcl: the map's frame '%s' is not global_frame_id '%s'", msg.header.frame_id.c_str(),
+               config_.global_frame_id.c_str());
+    }
+    have_map_ = true;
+    ROS_INFO("mcl: map %u x %u at %.3f m, %zu free cells", msg.info.width, msg.info.height,
+             msg.info.resolution, filter_->map().freeCellCount());
+    // As amcl: a new map restarts the filter at the initial pose (a pending initialpose wins).
+    if (pending_initial_pose_) {
+      const auto pending = *pending_initial_pose_;
+      pending_initial_pose_.reset();
+      onInitialPose(boost::make_shared<geometry_msgs::PoseWithCovarianceStamped>(pending));
+    } else {
+      std::string why;
+      if (!filter_->initialise(initial_pose_, initial_cov_, &why)) {
+        ROS_ERROR("mcl: initial pose (%.2f, %.2f, %.2f) rejected: %s; localising globally",
+                  initial_pose_.x, initial_pose_.y, initial_pose_.yaw, why.c_str());
+        filter_->globalLocalisation();
+      }
+    }
+    have_transform_ = false;
+    publishCloud(ros::Time::now());
+    return true;
+  }
+
+  void onInitialPose(const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& msg) {
+    if (msg->header.frame_id.empty()) {
+      ROS_WARN_ONCE("mcl: initialpose has no frame_id; taking it to be '%s'",
+                    config_.global_frame_id.c_str());
+    } else if (msg->header.frame_id != config_.global_frame_id) {
+      ROS_WARN("mcl: ignoring initialpose in frame '%s' (expected '%s')",
+               msg->header.frame_id.c_str(), config_.global_frame_id.c_str());
+      return;
+    }
+    if (!have_map_) {
+      pending_initial_pose_ = *msg;
+      ROS_INFO("mcl: initial pose held until a map arrives");
+      return;
+    }
+    Pose2 pose = conv::fromPoseMsg(msg->pose.pose);
+    // The robot may have moved since the pose's stamp: carry it forward by the odometry.
+    try {
+      const auto moved =
+          tf_buffer_.lookupTransform(config_.base_frame_id, ros::Time(0), config_.base_frame_id,
+                                     msg->header.stamp, config_.odom_frame_id, ros::Duration(0.2));
+      pose = pose.compose(toPose2(moved.transform).inverse());
+    } catch (const tf2::TransformException&) {
+      // No odometry for that stamp (e.g. a zero stamp): use the pose as given.
+    }
+    Eigen::Matrix3d cov;
+    const int idx[3] = {0, 1, 5};
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) cov(i, j) = msg->pose.covariance[idx[i] * 6 + idx[j]];
+    }
+    std::string why;
+    if (!filter_->initialise(pose, cov, &why)) {
+      ROS_ERROR("mcl: initialpose (%.2f, %.2f, %.2f) rejected: %s", pose.x, pose.y, pose.yaw,
+                why.c_str());
+      return;
+    }
+    ROS_INFO("mcl: initialised at (%.2f, %.2f, %.2f)", pose.x, pose.y, pose.yaw);
+    have_transform_ = false;
+    publishCloud(ros::Time::now());
+  }
+
+  bool onGlobalLocalization(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
+    if (!have_map_) {
+      ROS_WARN("mcl: global_localization needs a map first");
+      return false;
+    }
+    filter_->globalLocalisation();
+    ROS_INFO("mcl: global localisation with %zu particles", filter_->particles().size());
+    have_transform_ = false;
+    publishCloud(ros::Time::now());
+    return true;
+  }
+
+  bool onNomotion(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
+    force_update_ = true;
+    return true;
+  }
+
+  bool onSetMap(nav_msgs::SetMap::Request& req, nav_msgs::SetMap::Response& res) {
+    res.success = applyMap(req.map);
+    if (res.success) {
+      onInitialPose(boost::make_shared<geometry_msgs::PoseWithCovarianceStamped>(req.initial_pose));
+    }
+    return true;
+  }
+
+  bool laserMount(const std::string& frame, const ros::Time& stamp, conv::LaserMount* mount) {
+    auto it = mounts_.find(frame);
+    if (it != mounts_.end()) {
+      *mount = it->second;
+      return true;
+    }
+    try {
+      const auto t = tf_buffer_.lookupTransform(config_.base_frame_id, frame, stamp);
+      *mount = conv::laserMountFrom(t.transform);
+    } catch (const tf2::TransformException& e) {
+      ROS_WARN_THROTTLE(5.0, "mcl: no transform %s <- %s: %s; scan skipped",
+                        config_.base_frame_id.c_str(), frame.c_str(), e.what());
+      return false;
+    }
+    if (!mount->level) {
+      ROS_WARN("mcl: the laser '%s' is not level with the base; its beams are projected",
+               frame.c_str());
+    }
+    mounts_[frame] = *mount;
+    return true;
+  }
+
+  void onScan(const sensor_msgs::LaserScan::ConstPtr& scan) {
+    const ros::Time stamp = scan->header.stamp;
+    if (!last_scan_stamp_.isZero() && stamp < last_scan_stamp_) {
+      ROS_WARN("mcl: time jumped back (%.3f s -> %.3f s); odometry reference and tf cache reset",
+               last_scan_stamp_.toSec(), stamp.toSec());
+      tf_buffer_.clear();
+      mounts_.clear();
+      filter_->resetOdometry();
+      have_transform_ = false;
+    }
+    last_scan_stamp_ = stamp;
+    const std::string bad = conv::checkScan(*scan);
+    if (!bad.empty()) {
+      ++skipped_scans_;
+      ROS_WARN_THROTTLE(10.0, "mcl: unusable scan from '%s': %s", scan->header.frame_id.c_str(),
+                        bad.c_str());
+      return;
+    }
+    if (!have_map_ || !filter_->initialised()) {
+      ROS_WARN_THROTTLE(10.0, "mcl: no map yet; scans ignored");
+      return;
+    }
+    conv::LaserMount mount;
+    if (!laserMount(scan->header.frame_id, stamp, &mount)) {
+      ++skipped_scans_;
+      return;
+    }
+    Pose2 base_in_odom;
+    try {
+      base_in_odom =
+          toPose2(tf_buffer_.lookupTransform(config_.odom_frame_id, config_.base_frame_id, stamp)
+                      .transform);
+    } catch (const tf2::TransformException& e) {
+      ++skipped_scans_;
+      ROS_WARN_THROTTLE(5.0, "mcl: no odometry %s <- %s at the scan's time: %s",
+                        config_.odom_frame_id.c_str(), config_.base_frame_id.c_str(), e.what());
+      return;
+    }
+    std::size_t dropped = 0;
+    const auto limits = conv::scanLimits(*scan, config_.laser_min_range, config_.laser_max_range,
+                                         config_.laser_max_beams);
+    const mcl::PlanarScan planar = conv::planarScanFrom(*scan, mount, limits, &dropped);
+    if (dropped > 0) {
+      ROS_WARN_THROTTLE(30.0, "mcl: %zu of the scan's beams are NaN or below range_min (skipped)",
+                        dropped);
+    }
+    const ros::WallTime t0 = ros::WallTime::now();
+    const mcl::UpdateResult r = filter_->update(base_in_odom, planar, force_update_);
+    const double took = (ros::WallTime::now() - t0).toSec();
+    if (force_update_ && !r.updated) {
+      ROS_WARN_THROTTLE(10.0, "mcl: no-motion update skipped: the scan has no usable beam");
+    }
+    if (r.updated) {
+      force_update_ = false;
+      ++updates_;
+      update_time_ = took;
+      last_injected_ = r.injected;
+      const auto& e = filter_->estimate();
+      // map <- odom = (map <- base) * (odom <- base)^-1 at the scan's time.
+      odom_in_map_ = e.pose.compose(base_in_odom.inverse());
+      have_transform_ = true;
+      publishPose(stamp);
+      publishCloud(stamp);
+      publishStatus(stamp);
+    }
+    if (have_transform_ && config_.tf_broadcast) {
+      geometry_msgs::TransformStamped t;
+      t.header.stamp = stamp + ros::Duration(config_.transform_tolerance);
+      t.header.frame_id = config_.global_frame_id;
+      t.child_frame_id = config_.odom_frame_id;
+      t.transform = toTransform(odom_in_map_);
+      tf_broadcaster_.sendTransform(t);
+    }
+    savePose(stamp);
+  }
+
+  void publishPose(const ros::Time& stamp) {
+    const auto& e = filter_->estimate();
+    geometry_msgs::PoseWithCovarianceStamped m;
+    m.header.stamp = stamp;
+    m.header.frame_id = config_.global_frame_id;
+    m.pose.pose = conv::toPoseMsg(e.pose);
+    const int idx[3] = {0, 1, 5};
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) m.pose.covariance[idx[i] * 6 + idx[j]] = e.covariance(i, j);
+    }
+    pose_pub_.publish(m);
+  }
+
+  void publishCloud(const ros::Time& stamp) {
+    if (cloud_pub_.getNumSubscribers() == 0) return;
+    const auto& set = filter_->particles();
+    geometry_msgs::PoseArray m;
+    m.header.stamp = stamp;
+    m.header.frame_id = config_.global_frame_id;
+    m.poses.resize(set.size());
+    for (std::size_t i = 0; i < set.size(); ++i) m.poses[i] = conv::toPoseMsg(set.pose(i));
+    cloud_pub_.publish(m);
+  }
+
+  void publishStatus(const ros::Time& stamp) {
+    const auto& e = filter_->estimate();
+    whereami::LocaliserStatus s;
+    s.header.stamp = stamp;
+    s.header.frame_id = config_.global_frame_id;
+    s.localiser = "mcl";
+    s.converged = e.converged;
+    s.state = !e.valid ? "uninitialised" : e.converged ? "converged" : "converging";
+    s.pose.x = e.pose.x;
+    s.pose.y = e.pose.y;
+    s.pose.theta = e.pose.yaw;
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> xy(e.covariance.topLeftCorner<2, 2>());
+    s.position_stddev = std::sqrt(std::max(0.0, xy.eigenvalues().maxCoeff()));
+    s.yaw_stddev = std::sqrt(std::max(0.0, e.covariance(2, 2)));
+    s.particles = static_cast<uint32_t>(filter_->particles().size());
+    s.clusters = static_cast<uint32_t>(e.clusters);
+    s.best_weight = e.weight;
+    s.injected = static_cast<uint32_t>(last_injected_);
+    s.w_slow = filter_->wSlow();
+    s.w_fast = filter_->wFast();
+    s.updates = updates_;
+    s.skipped_scans = skipped_scans_;
+    s.update_time = update_time_;
+    status_pub_.publish(s);
+  }
+
+  void savePose(const ros::Time& stamp) {
+    if (config_.save_pose_rate <= 0.0 || !filter_->estimate().valid) return;
+    if (!last_save_.isZero() && (stamp - last_save_).toSec() < 1.0 / config_.save_pose_rate &&
+        stamp >= last_save_) {
+      return;
+    }
+    last_save_ = stamp;
+    const auto& e = filter_->estimate();
+    initial_pose_ = e.pose;
+    initial_cov_ = Eigen::Matrix3d::Zero();
+    for (int i = 0; i < 3; ++i) initial_cov_(i, i) = e.covariance(i, i);
+    pnh_.setParam("initial_pose_x", e.pose.x);
+    pnh_.setParam("initial_pose_y", e.pose.y);
+    pnh_.setParam("initial_pose_a", e.pose.yaw);
+    pnh_.setParam("initial_cov_xx", e.covariance(0, 0));
+    pnh_.setParam("initial_cov_yy", e.covariance(1, 1));
+    pnh_.setParam("initial_cov_aa", e.covariance(2, 2));
+  }
+
+  ros::NodeHandle nh_, pnh_;
+  tf2_ros::Buffer tf_buffer_;
+  tf2_ros::TransformListener tf_listener_;
+  tf2_ros::TransformBroadcaster tf_broadcaster_;
+  dynamic_reconfigure::Server<whereami::MCLConfig> reconfigure_;
+  whereami::MCLConfig config_;
+  mcl::MclParams params_;
+  std::unique_ptr<mcl::Mcl> filter_;
+  std::string fatal_;
+  std::uint64_t seed_ = 1;
+  bool use_map_topic_ = false, first_map_only_ = false;
+  bool have_map_ = false, force_update_ = false, have_transform_ = false;
+  Pose2 initial_pose_;
+  Eigen::Matrix3d initial_cov_ = Eigen::Matrix3d::Zero();
+  boost::optional<geometry_msgs::PoseWithCovarianceStamped> pending_initial_pose_;
+  std::map<std::string, conv::LaserMount> mounts_;
+  Pose2 odom_in_map_;
+  ros::Time last_scan_stamp_, last_save_;
+  uint32_t updates_ = 0, skipped_scans_ = 0;
+  std::size_t last_injected_ = 0;
+  double update_time_ = 0.0;
+
+  message_filters::Subscriber<sensor_msgs::LaserScan> scan_sub_;
+  std::unique_ptr<tf2_ros::MessageFilter<sensor_msgs::LaserScan>> scan_filter_;
+  ros::Subscriber initial_pose_sub_, map_sub_;
+  ros::Publisher pose_pub_, cloud_pub_, status_pub_;
+  ros::ServiceServer global_srv_, nomotion_srv_, set_map_srv_;
+  ros::WallTimer map_timer_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "mcl");
+  MclNode node;
+  if (!node.fatal().empty()) {
+    std::cerr << "mcl: error: " << ros::this_node::getName() << ": " << node.fatal() << std::endl;
+    return 1;
+  }
+  node.start();
+  ros::spin();
+  return 0;
+}
