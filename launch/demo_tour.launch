@@ -1,11 +1,12 @@
-<!-- One robot drives a tour of the arena, steering on ground truth; used by scripts/whereami demo. -->
+<!-- One robot drives a tour of the arena, steering on ground truth, localised by the MCL from
+     the paper's start; used by scripts/whereami demo. -->
 <launch>
   <arg name="robot" default="benchmark"/>
   <arg name="out" default="/tmp/whereami_tour.csv"/>
   <arg name="seed" default="1"/>
   <include file="$(find whereami)/launch/robot.launch.xml">
     <arg name="robot" value="$(arg robot)"/>
-    <arg name="localiser" value="truth"/>
+    <arg name="localiser" value="mcl"/>
     <arg name="real_time_factor" value="2.0"/>
     <arg name="seed" value="$(arg seed)"/>
   </include>

@@ -1,11 +1,13 @@
 #!/usr/bin/python3
-"""Drive a robot around a tour of waypoints and report how its odometry drifted.
+"""Drive a robot around a tour of waypoints and report how its odometry drifted and how
+well the localiser (map -> base_footprint on tf) followed it.
 
     rosrun whereami demo_tour.py --out DIR/benchmark.csv [--speed 0.3] [--timeout 120]
 
-A simple pursuit controller steers on ground truth (no localiser needed) through the
-arena's open middle; the node records ground truth, odometry and contacts, writes the
-trajectory as CSV and prints one summary line. Exits 1 if the tour cannot be finished.
+A simple pursuit controller steers on ground truth (so the tour does not depend on the
+localiser under test) through the arena's open middle; the node records ground truth,
+odometry, the localiser's estimate and contacts, writes the trajectory as CSV and prints one
+summary line. Exits 1 if the tour cannot be finished.
 """
 import argparse
 import csv
@@ -14,6 +16,7 @@ import sys
 import threading
 
 import rospy
+import tf2_ros
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from whereami.msg import Contacts
@@ -66,6 +69,9 @@ def main():
     robot = rospy.get_param("robot_description", "")
     name = robot.split('name="', 2)[1].split('"')[0] if 'name="' in robot else "robot"
     tour = Tour()
+    buffer = tf2_ros.Buffer(rospy.Duration(30.0))
+    tf2_ros.TransformListener(buffer)
+    estimates = {}  # truth stamp -> (x, y, yaw) of the localiser's map -> base_footprint
     rospy.wait_for_message("ground_truth", Odometry, timeout=60)
     start = rospy.Time.now().to_sec()
     rate = rospy.Rate(20)
@@ -77,6 +83,14 @@ def main():
             return 1
         with tour.lock:
             x, y, yaw = pose_of(tour.truth)
+            stamp = tour.truth.header.stamp
+        try:
+            e = buffer.lookup_transform("map", "base_footprint", stamp, rospy.Duration(0.1))
+            estimates[stamp.to_sec()] = (e.transform.translation.x, e.transform.translation.y,
+                                         yaw_of(e.transform.rotation))
+        except (tf2_ros.LookupException, tf2_ros.ExtrapolationException,
+                tf2_ros.ConnectivityException):
+            pass
         gx, gy = TOUR[target]
         dist = math.hypot(gx - x, gy - y)
         if dist < 0.15:
@@ -94,8 +108,12 @@ def main():
         rows = list(tour.rows)
     with open(args.out, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["t", "truth_x", "truth_y", "truth_yaw", "odom_x", "odom_y", "odom_yaw"])
-        w.writerows(rows)
+        w.writerow(["t", "truth_x", "truth_y", "truth_yaw", "odom_x", "odom_y", "odom_yaw",
+                    "est_x", "est_y", "est_yaw"])
+        for r in rows:
+            w.writerow(r + estimates.get(r[0], ("", "", "")))
+    errors = [math.hypot(e[0] - r[1], e[1] - r[2]) for r in rows
+              for e in [estimates.get(r[0])] if e is not None]
     t0, tl = rows[0], rows[-1]
     length = sum(math.hypot(b[1] - a[1], b[2] - a[2]) for a, b in zip(rows, rows[1:]))
 
@@ -107,9 +125,12 @@ def main():
             out.append((c * dx + s * dy, -s * dx + c * dy))
         return out
     (tx, ty), (ox, oy) = rel(tl)
-    print("demo_tour: %-11s tour of %.1f m in %.1f s sim: odometry drift %.3f m, "
+    localised = ("localiser error RMSE %.3f m, final %.3f m" %
+                 (math.sqrt(sum(e * e for e in errors) / len(errors)), errors[-1])
+                 if errors else "no localiser on tf")
+    print("demo_tour: %-11s tour of %.1f m in %.1f s sim: odometry drift %.3f m, %s, "
           "%d collision(s); wrote %s" % (name, length, tl[0] - t0[0], math.hypot(tx - ox, ty - oy),
-                                         tour.collisions, args.out))
+                                         localised, tour.collisions, args.out))
     return 0
 
 

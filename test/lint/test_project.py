@@ -60,3 +60,49 @@ class ProjectLint(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+class ShippedConfigLint(unittest.TestCase):
+    """Every shipped parameter file loads and agrees with the node's built-in defaults."""
+
+    STATIC_MCL = {"initial_pose_x", "initial_pose_y", "initial_pose_a", "initial_cov_xx",
+                  "initial_cov_yy", "initial_cov_aa", "use_map_topic", "first_map_only", "seed"}
+
+    @staticmethod
+    def cfg_defaults(path):
+        """name -> default of every parameter a dynamic_reconfigure .cfg adds."""
+        add = re.compile(r'\.add\("(\w+)",\s*(\w+),\s*\d+,\s*"[^"]*",\s*([^,)]+)')
+        out = {}
+        with open(path) as f:
+            for m in add.finditer(f.read()):
+                name, kind, value = m.group(1), m.group(2), m.group(3).strip()
+                if kind == "str_t":
+                    out[name] = value.strip('"')
+                elif kind == "bool_t":
+                    out[name] = value == "True"
+                elif kind == "int_t":
+                    out[name] = int(value)
+                else:
+                    out[name] = float(value)
+        return out
+
+    def test_mcl_yaml_matches_the_reconfigure_defaults(self):
+        import yaml
+        with open(os.path.join(ROOT, "config", "mcl.yaml")) as f:
+            shipped = yaml.safe_load(f)
+        cfg = self.cfg_defaults(os.path.join(ROOT, "cfg", "MCL.cfg"))
+        self.assertGreater(len(cfg), 40)
+        missing = sorted(set(cfg) - set(shipped))
+        self.assertEqual(missing, [], "in cfg/MCL.cfg but not config/mcl.yaml: %s" % missing)
+        unknown = sorted(set(shipped) - set(cfg) - self.STATIC_MCL)
+        self.assertEqual(unknown, [], "in config/mcl.yaml but read by nobody: %s" % unknown)
+        differ = sorted(k for k in cfg if isinstance(cfg[k], float)
+                        and abs(float(shipped[k]) - cfg[k]) > 1e-9 * max(1.0, abs(cfg[k]))
+                        or not isinstance(cfg[k], float) and shipped[k] != cfg[k])
+        self.assertEqual(differ, [], "defaults that differ between cfg/MCL.cfg and "
+                         "config/mcl.yaml: %s" % differ)
+
+    def test_every_mcl_parameter_is_commented(self):
+        with open(os.path.join(ROOT, "config", "mcl.yaml")) as f:
+            for n, line in enumerate(f, 1):
+                if re.match(r"^\w+:", line) and "#" not in line and not line.split(":")[0].endswith("frame_id"):
+                    self.fail("config/mcl.yaml:%d: no comment (meaning, unit): %s" % (n, line.strip()))

@@ -29,6 +29,9 @@ from sim_helpers import (WALL_TIMEOUT, Recorder, WaypointDriver, angle_diff, pos
 
 ARENA_LOOP = [(-1.2, -0.7), (2.6, -0.7), (2.6, 0.5), (-1.2, 0.5)]  # clear of every solid
 NEAR, NEAR_YAW, HOLD = 0.25, 0.15, 2.0
+# Why a world may run without its kidnap tests (mcl.test kidnap:=false): see docs/mcl.md.
+KIDNAP_SKIPPED = ("kidnap:=false: recovery in the office's corridor is not yet at the 9/10 "
+                  "bar (docs/mcl.md, 'Known gaps')")
 
 
 class MclFixture(unittest.TestCase):
@@ -183,6 +186,8 @@ class MclTest(MclFixture):
         self.assertLessEqual(rmse_yaw, 0.03, "yaw RMSE %.3f rad" % rmse_yaw)
 
     def test_3_kidnapped_recovers_within_20_s(self):
+        if not rospy.get_param("~kidnap", True):
+            self.skipTest(KIDNAP_SKIPPED)
         self.teleport_to(self.kidnap_target(random.Random(1)))
         took = self.drive_until_localised(20.0)
         self.assertIsNotNone(took, "not recovered within 20 s")

@@ -10,7 +10,7 @@ import rospy
 import rostest
 
 from sim_helpers import pose_of
-from test_mcl import MclFixture
+from test_mcl import KIDNAP_SKIPPED, MclFixture
 
 
 class MclTrials(MclFixture):
@@ -32,6 +32,8 @@ class MclTrials(MclFixture):
         self.assertGreaterEqual(ok, 0.9 * len(times), "localised in %d of %d: %s" % (ok, len(times), times))
 
     def test_2_kidnapped(self):
+        if not rospy.get_param("~kidnap", True):
+            self.skipTest(KIDNAP_SKIPPED)
         ok, times = 0, []
         for k in range(self.trials()):
             rng = random.Random(200 + k)

@@ -1,6 +1,7 @@
 // The Monte Carlo localiser as a whole: determinism, initialisation, update gating, global
 // localisation and kidnapping on a small synthetic map, KLD adaptation and parameter handling.
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -467,4 +468,54 @@ TEST(Mcl, SwitchingMapsUsesTheNewMap) {
   f.setMap(roomGrid(0.25));
   f.setMap(roomGrid(0.5));
   EXPECT_NEAR(firstWavg(&f), expected, 1e-12);
+}
+
+// The shipped parameter file (config/mcl.yaml, which the node loads) holds the core's
+// built-in defaults, so the filter run without ROS (mcl_trials, these tests) is the one the
+// node runs.
+TEST(ShippedConfig, MclYamlEqualsTheBuiltInDefaults) {
+  const YAML::Node y = YAML::LoadFile(std::string(WHEREAMI_SOURCE_DIR) + "/config/mcl.yaml");
+  const MclParams d;
+  auto num = [&](const char* key) { return y[key].as<double>(); };
+  EXPECT_EQ(y["min_particles"].as<std::size_t>(), d.filter.kld.min_particles);
+  EXPECT_EQ(y["max_particles"].as<std::size_t>(), d.filter.kld.max_particles);
+  EXPECT_EQ(y["global_particles"].as<std::size_t>(), d.filter.global_particles);
+  EXPECT_DOUBLE_EQ(num("kld_err"), d.filter.kld.epsilon);
+  EXPECT_DOUBLE_EQ(num("kld_z"), d.filter.kld.z);
+  EXPECT_NEAR(num("kld_bin_x"), d.filter.kld.bins.x, 1e-6);
+  EXPECT_NEAR(num("kld_bin_y"), d.filter.kld.bins.y, 1e-6);
+  EXPECT_NEAR(num("kld_bin_yaw"), d.filter.kld.bins.yaw, 1e-6);
+  EXPECT_DOUBLE_EQ(num("update_min_d"), d.filter.update_min_d);
+  EXPECT_DOUBLE_EQ(num("update_min_a"), d.filter.update_min_a);
+  EXPECT_EQ(y["resample_interval"].as<int>(), d.filter.resample_interval);
+  EXPECT_EQ(y["selective_resampling"].as<bool>(), d.filter.selective_resampling);
+  EXPECT_DOUBLE_EQ(num("recovery_alpha_slow"), d.filter.recovery_alpha_slow);
+  EXPECT_DOUBLE_EQ(num("recovery_alpha_fast"), d.filter.recovery_alpha_fast);
+  EXPECT_DOUBLE_EQ(num("converged_min_weight"), d.filter.converged_min_weight);
+  EXPECT_DOUBLE_EQ(num("converged_max_xy_stddev"), d.filter.converged_max_xy_stddev);
+  EXPECT_DOUBLE_EQ(num("converged_max_yaw_stddev"), d.filter.converged_max_yaw_stddev);
+  LaserModelType laser;
+  ASSERT_TRUE(parseLaserModelType(y["laser_model_type"].as<std::string>(), &laser));
+  EXPECT_EQ(laser, d.laser.type);
+  EXPECT_DOUBLE_EQ(num("laser_z_hit"), d.laser.z_hit);
+  EXPECT_DOUBLE_EQ(num("laser_z_short"), d.laser.z_short);
+  EXPECT_DOUBLE_EQ(num("laser_z_max"), d.laser.z_max);
+  EXPECT_DOUBLE_EQ(num("laser_z_rand"), d.laser.z_rand);
+  EXPECT_DOUBLE_EQ(num("laser_sigma_hit"), d.laser.sigma_hit);
+  EXPECT_DOUBLE_EQ(num("laser_lambda_short"), d.laser.lambda_short);
+  EXPECT_DOUBLE_EQ(num("laser_likelihood_max_dist"), d.laser.likelihood_max_dist);
+  EXPECT_DOUBLE_EQ(num("laser_independent_beams"), d.laser.independent_beams);
+  EXPECT_EQ(y["do_beamskip"].as<bool>(), d.laser.do_beamskip);
+  EXPECT_DOUBLE_EQ(num("beam_skip_distance"), d.laser.beam_skip_distance);
+  EXPECT_DOUBLE_EQ(num("beam_skip_threshold"), d.laser.beam_skip_threshold);
+  EXPECT_DOUBLE_EQ(num("beam_skip_error_threshold"), d.laser.beam_skip_error_threshold);
+  OdomModelType odom;
+  ASSERT_TRUE(parseOdomModelType(y["odom_model_type"].as<std::string>(), &odom));
+  EXPECT_EQ(odom, d.motion.type);
+  EXPECT_DOUBLE_EQ(num("odom_alpha1"), d.motion.alpha1);
+  EXPECT_DOUBLE_EQ(num("odom_alpha2"), d.motion.alpha2);
+  EXPECT_DOUBLE_EQ(num("odom_alpha3"), d.motion.alpha3);
+  EXPECT_DOUBLE_EQ(num("odom_alpha4"), d.motion.alpha4);
+  EXPECT_DOUBLE_EQ(num("odom_alpha5"), d.motion.alpha5);
+  EXPECT_NO_THROW(validate(d));
 }
