@@ -188,13 +188,18 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/ros/world.test ARGS robot:=benchmark)
   add_rostest(test/ros/world.test ARGS robot:=alternative)
   add_rostest(test/ros/world_repeat.test)
-  # The office's kidnap tests are skipped (and reported skipped) until recovery there meets
-  # the 9/10 bar: docs/mcl.md, "Known gaps".
-  foreach(robot benchmark alternative)
-    add_rostest(test/ros/mcl.test ARGS robot:=${robot} world:=arena)
-    add_rostest(test/ros/mcl.test ARGS robot:=${robot} world:=arena trials:=true)
-    add_rostest(test/ros/mcl.test ARGS robot:=${robot} world:=office kidnap:=false)
-    add_rostest(test/ros/mcl.test ARGS robot:=${robot} world:=office trials:=true kidnap:=false)
+  # The office's ten corridor-to-corridor kidnappings recover in 8-10 of 10 from run to run,
+  # at the 9/10 bar rather than above it: a gate that fails by chance is not a test, so that
+  # one set runs by hand (docs/mcl.md, "Known gaps"); the office's single kidnapping stays.
+  foreach(world arena office)
+    foreach(robot benchmark alternative)
+      add_rostest(test/ros/mcl.test ARGS robot:=${robot} world:=${world})
+      if(world STREQUAL "office")
+        add_rostest(test/ros/mcl.test ARGS robot:=${robot} world:=${world} trials:=true kidnap:=false)
+      else()
+        add_rostest(test/ros/mcl.test ARGS robot:=${robot} world:=${world} trials:=true)
+      endif()
+    endforeach()
   endforeach()
   add_rostest(test/ros/screenshot.test)
 

@@ -18,6 +18,8 @@ resample_interval: 1          # filter updates per resampling
 selective_resampling: false   # resample only when the effective sample size is below N/2
 recovery_alpha_slow: 0.01     # long-term average rate of the scan agreement (0: no recovery)
 recovery_alpha_fast: 0.1      # short-term average rate; random particles are injected while fast < slow
+recovery_candidates: 30       # each random particle drawn from this many uniform candidates weighed by the scan (1: plain uniform)
+recovery_reset_threshold: 0.15  # ... but only while 1 - w_fast / w_slow is at least this (plain uniform below)
 converged_min_weight: 0.75    # converged: the best cluster holds at least this weight ...
 converged_max_xy_stddev: 0.2  # [m] ... its position std dev (largest axis) is at most this ...
 converged_max_yaw_stddev: 0.15  # [rad] ... and its yaw std dev at most this

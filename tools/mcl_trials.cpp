@@ -93,6 +93,10 @@ void apply(mcl::MclParams* p, const std::string& name, const std::string& value)
     p->motion.alpha3 = v;
   else if (name == "odom_alpha4")
     p->motion.alpha4 = v;
+  else if (name == "recovery_reset_threshold")
+    f.recovery_reset_threshold = v;
+  else if (name == "recovery_candidates")
+    f.recovery_candidates = static_cast<int>(v);
   else if (name == "laser_independent_beams")
     p->laser.independent_beams = v;
   else if (name == "do_beamskip")

@@ -36,6 +36,10 @@ void validate(const MclParams& p) {
       f.recovery_alpha_fast <= f.recovery_alpha_slow) {
     throw std::invalid_argument("recovery_alpha_fast must be larger than recovery_alpha_slow");
   }
+  if (f.recovery_candidates < 1) throw std::invalid_argument("recovery_candidates must be >= 1");
+  if (!(f.recovery_reset_threshold >= 0.0 && f.recovery_reset_threshold <= 1.0)) {
+    throw std::invalid_argument("recovery_reset_threshold must be in [0, 1]");
+  }
   if (!(f.converged_min_weight >= 0.0 && f.converged_min_weight <= 1.0)) {
     throw std::invalid_argument("converged_min_weight must be in [0, 1]");
   }
@@ -170,11 +174,23 @@ UpdateResult Mcl::update(const Pose2& odom_pose, const PlanarScan& scan, bool fo
     agreement += particles_.weight[i] * agreement_[i];
   }
   const double per_beam = prior > 0.0 ? agreement / prior : 0.0;
+  // The scan's evidence for the belief, log sum_i w_i p(z | x_i): recovery weighs scan-selected
+  // guesses against it.
   if (log_domain) {
     const double lmax = *std::max_element(likelihood_.begin(), likelihood_.end());
-    for (std::size_t i = 0; i < n; ++i) particles_.weight[i] *= std::exp(likelihood_[i] - lmax);
+    double sum = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      particles_.weight[i] *= std::exp(likelihood_[i] - lmax);
+      sum += particles_.weight[i];
+    }
+    log_evidence_ = lmax + std::log(sum);
   } else {
-    for (std::size_t i = 0; i < n; ++i) particles_.weight[i] *= likelihood_[i];
+    double sum = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      particles_.weight[i] *= likelihood_[i];
+      sum += particles_.weight[i];
+    }
+    log_evidence_ = std::log(sum);
   }
   belief_count_ = n;
   const double total = particles_.normalise();
@@ -214,14 +230,14 @@ UpdateResult Mcl::update(const Pose2& odom_pose, const PlanarScan& scan, bool fo
     updates_since_resample_ = 0;
     if (!f.selective_resampling ||
         particles_.effectiveSampleSize() < 0.5 * static_cast<double>(particles_.size())) {
-      resample(&result);
+      resample(scan, &result);
     }
   }
   refreshEstimate();
   return result;
 }
 
-void Mcl::resample(UpdateResult* result) {
+void Mcl::resample(const PlanarScan& scan, UpdateResult* result) {
   // The belief keeps the particles KLD sampling asks for; random particles come on top, as a
   // fraction of max_particles (not of the belief's count, which is small once converged: a
   // kidnapped robot needs many guesses over the whole map, not a fraction of a few hundred).
@@ -234,7 +250,7 @@ void Mcl::resample(UpdateResult* result) {
   random = std::min(random, n);
   systematicResample(particles_, n - random, rng_, &scratch_);
   scratch_.resize(n);
-  for (std::size_t i = n - random; i < n; ++i) scratch_.set(i, map_->sampleFreePose(rng_), 0.0);
+  const double log_mean = drawRecoveryParticles(scan, random, n - random, &scratch_);
   // The random particles stand for the probability p that the belief is wrong, spread over
   // the whole map: together they weigh p, the belief 1 - p. (Uniform weights would give a few
   // hundred guesses as much say as the tracked pose, and one lucky guess during an occlusion
@@ -243,7 +259,15 @@ void Mcl::resample(UpdateResult* result) {
   if (random == 0 || kept == 0) {
     scratch_.setUniformWeights();
   } else {
-    const double pr = std::min(p, 1.0);
+    // Mixture weighting: "lost" (uniform over the map) against the belief, the prior odds
+    // p : 1 - p times the scan's evidence for each (the candidates' mean likelihood against
+    // the belief's). A pose the belief already explains well leaves the guesses light, however
+    // good the best of them looks; a belief the scan contradicts hands the guesses the weight.
+    double pr = std::min(p, 1.0);
+    if (std::isfinite(log_mean) && std::isfinite(log_evidence_) && pr < 1.0) {
+      const double odds = std::log(pr / (1.0 - pr)) + log_mean - log_evidence_;
+      pr = 1.0 / (1.0 + std::exp(-odds));
+    }
     const double wk = (1.0 - pr) / static_cast<double>(kept), wr = pr / static_cast<double>(random);
     for (std::size_t i = 0; i < n; ++i) scratch_.weight[i] = i < kept ? wk : wr;
   }
@@ -251,6 +275,43 @@ void Mcl::resample(UpdateResult* result) {
   belief_count_ = n - random;
   result->resampled = true;
   result->injected = random;
+}
+
+double Mcl::drawRecoveryParticles(const PlanarScan& scan, std::size_t count, std::size_t first,
+                                  ParticleSet* out) {
+  const std::size_t k = static_cast<std::size_t>(std::max(1, params_.filter.recovery_candidates));
+  if (count == 0) return NAN;
+  if (k <= 1 || injectionProbability() < params_.filter.recovery_reset_threshold) {
+    for (std::size_t i = first; i < first + count; ++i)
+      out->set(i, map_->sampleFreePose(rng_), 0.0);
+    return NAN;
+  }
+  // Sensor resetting: k candidates per particle, uniform over the free cells, each weighed by
+  // the scan; the particles are drawn from them in proportion to that weight. A lost robot's
+  // guesses then start where the scan could have been taken (along a corridor, say), not
+  // anywhere in the building.
+  candidates_.resize(count * k);
+  for (std::size_t i = 0; i < candidates_.size(); ++i) {
+    candidates_.set(i, map_->sampleFreePose(rng_), 0.0);
+  }
+  bool log_domain = false;
+  sensor_.evaluate(scan, candidates_, false, &candidate_likelihood_, &log_domain);
+  const std::size_t m = candidates_.size();
+  double log_mean;
+  if (log_domain) {
+    const double lmax =
+        *std::max_element(candidate_likelihood_.begin(), candidate_likelihood_.end());
+    for (std::size_t i = 0; i < m; ++i) {
+      candidates_.weight[i] = std::exp(candidate_likelihood_[i] - lmax);
+    }
+    log_mean = lmax + std::log(candidates_.normalise() / static_cast<double>(m));
+  } else {
+    for (std::size_t i = 0; i < m; ++i) candidates_.weight[i] = candidate_likelihood_[i];
+    log_mean = std::log(candidates_.normalise() / static_cast<double>(m));
+  }
+  systematicResample(candidates_, count, rng_, &drawn_);
+  for (std::size_t i = 0; i < count; ++i) out->set(first + i, drawn_.pose(i), 0.0);
+  return log_mean;
 }
 
 void Mcl::refreshEstimate() {

@@ -61,6 +61,8 @@ mcl::MclParams toParams(const whereami::MCLConfig& c) {
   f.selective_resampling = c.selective_resampling;
   f.recovery_alpha_slow = c.recovery_alpha_slow;
   f.recovery_alpha_fast = c.recovery_alpha_fast;
+  f.recovery_candidates = c.recovery_candidates;
+  f.recovery_reset_threshold = c.recovery_reset_threshold;
   f.converged_min_weight = c.converged_min_weight;
   f.converged_max_xy_stddev = c.converged_max_xy_stddev;
   f.converged_max_yaw_stddev = c.converged_max_yaw_stddev;

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -32,6 +33,11 @@ struct FilterParams {
   bool selective_resampling = false;  ///< resample only when N_eff < N / 2
   double recovery_alpha_slow = 0.01;  ///< long-term likelihood average rate; 0: no recovery
   double recovery_alpha_fast = 0.1;   ///< short-term likelihood average rate; 0: no recovery
+  /// Recovery particles are drawn from this many uniform candidates each, in proportion to
+  /// how well they explain the current scan (sensor resetting); 1: plain uniform injection.
+  int recovery_candidates = 30;
+  /// ... but only while the injection probability 1 - w_fast / w_slow is at least this.
+  double recovery_reset_threshold = 0.15;
   /// Particles for global (re)initialisation; 0: max_particles.
   std::size_t global_particles = 20000;
   /// Converged: the best cluster holds at least this weight...
@@ -111,13 +117,18 @@ class Mcl {
  private:
   void refreshEstimate();
   void resetRecovery();
-  void resample(UpdateResult* result);
+  void resample(const PlanarScan& scan, UpdateResult* result);
+  /// Draws `count` recovery particles into out[first...]; returns the log of the candidates'
+  /// mean likelihood (NaN for plain uniform draws).
+  double drawRecoveryParticles(const PlanarScan& scan, std::size_t count, std::size_t first,
+                               ParticleSet* out);
 
   MclParams params_;
   Rng rng_;
   std::unique_ptr<LikelihoodMap> map_;
   SensorModel sensor_;
-  ParticleSet particles_, scratch_;
+  ParticleSet particles_, scratch_, candidates_, drawn_;
+  std::vector<double> candidate_likelihood_;
   std::vector<double> likelihood_, agreement_;
   BinSet bins_;
   std::vector<Cluster> clusters_;
@@ -128,6 +139,7 @@ class Mcl {
   int updates_since_resample_ = 0;
   bool have_averages_ = false;
   double w_slow_ = 0.0, w_fast_ = 0.0;
+  double log_evidence_ = NAN;         ///< log sum_i w_i p(z | x_i) of the last sensor update
   std::size_t averaged_updates_ = 0;  ///< updates since the averages were seeded
   bool global_start_ = false;         ///< the set was last (re)initialised globally
   std::size_t belief_count_ = 0;      ///< particles [0, belief_count_) are not freshly injected

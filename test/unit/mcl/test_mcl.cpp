@@ -491,6 +491,8 @@ TEST(ShippedConfig, MclYamlEqualsTheBuiltInDefaults) {
   EXPECT_EQ(y["selective_resampling"].as<bool>(), d.filter.selective_resampling);
   EXPECT_DOUBLE_EQ(num("recovery_alpha_slow"), d.filter.recovery_alpha_slow);
   EXPECT_DOUBLE_EQ(num("recovery_alpha_fast"), d.filter.recovery_alpha_fast);
+  EXPECT_EQ(y["recovery_candidates"].as<int>(), d.filter.recovery_candidates);
+  EXPECT_DOUBLE_EQ(num("recovery_reset_threshold"), d.filter.recovery_reset_threshold);
   EXPECT_DOUBLE_EQ(num("converged_min_weight"), d.filter.converged_min_weight);
   EXPECT_DOUBLE_EQ(num("converged_max_xy_stddev"), d.filter.converged_max_xy_stddev);
   EXPECT_DOUBLE_EQ(num("converged_max_yaw_stddev"), d.filter.converged_max_yaw_stddev);
