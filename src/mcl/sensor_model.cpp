@@ -176,50 +176,66 @@ void SensorModel::evaluate(const PlanarScan& scan, const ParticleSet& particles,
 
 namespace {
 
-// End points of the non-max beams in the base frame, in cells.
-void endPointsInCells(const PlanarScan& scan, double resolution, std::vector<double>* ex,
-                      std::vector<double>* ey) {
-  ex->clear();
-  ey->clear();
-  for (std::size_t j = 0; j < scan.range.size(); ++j) {
-    if (scan.range[j] >= scan.range_max) continue;
-    ex->push_back((scan.origin_x + scan.range[j] * std::cos(scan.bearing[j])) / resolution);
-    ey->push_back((scan.origin_y + scan.range[j] * std::sin(scan.bearing[j])) / resolution);
+// Where a particle's beams end, as cells of the grid. The end points of the non-max beams are
+// computed once per scan in the base frame (in cells); each particle is placed in the grid's
+// frame once, and each end point then costs a rotation, a translation and a bounds check.
+class EndPointCells {
+ public:
+  EndPointCells(const LikelihoodMap& map, const PlanarScan& scan)
+      : w_(map.width()),
+        h_(map.height()),
+        inv_res_(1.0 / map.resolution()),
+        origin_(map.origin()),
+        oc_(std::cos(origin_.yaw)),
+        os_(std::sin(origin_.yaw)) {
+    for (std::size_t j = 0; j < scan.range.size(); ++j) {
+      if (scan.range[j] >= scan.range_max) continue;
+      ex_.push_back((scan.origin_x + scan.range[j] * std::cos(scan.bearing[j])) * inv_res_);
+      ey_.push_back((scan.origin_y + scan.range[j] * std::sin(scan.bearing[j])) * inv_res_);
+    }
   }
-}
+  std::size_t beams() const { return ex_.size(); }
+
+  void place(double x, double y, double yaw) {
+    const double rx = x - origin_.x, ry = y - origin_.y;
+    px_ = (oc_ * rx + os_ * ry) * inv_res_;
+    py_ = (-os_ * rx + oc_ * ry) * inv_res_;
+    c_ = std::cos(yaw - origin_.yaw);
+    s_ = std::sin(yaw - origin_.yaw);
+  }
+  /// The cell index of beam j's end point for the placed particle; -1 off the grid.
+  std::ptrdiff_t cell(std::size_t j) const {
+    const double gx = px_ + c_ * ex_[j] - s_ * ey_[j];
+    const double gy = py_ + s_ * ex_[j] + c_ * ey_[j];
+    if (!(gx >= 0.0 && gy >= 0.0 && gx < w_ && gy < h_)) return -1;
+    return static_cast<std::ptrdiff_t>(gy) * w_ + static_cast<std::ptrdiff_t>(gx);
+  }
+
+ private:
+  int w_, h_;
+  double inv_res_;
+  geometry::Pose2 origin_;
+  double oc_, os_;
+  std::vector<double> ex_, ey_;
+  double px_ = 0.0, py_ = 0.0, c_ = 1.0, s_ = 0.0;
+};
 
 }  // namespace
 
 void SensorModel::evaluateField(const PlanarScan& scan, const ParticleSet& set,
                                 std::vector<double>* out, std::vector<double>* mean_pz) const {
   refreshTables(scan.range_max);
-  std::vector<double> ex, ey;
-  endPointsInCells(scan, map_->resolution(), &ex, &ey);
-  const std::size_t beams = ex.size();
-  const int w = map_->width(), h = map_->height();
+  EndPointCells ends(*map_, scan);
+  const std::size_t beams = ends.beams();
   const float* table = cube_table_.data();
   const float* pz = pz_table_.data();
-  const double inv_res = 1.0 / map_->resolution();
-  const geometry::Pose2& origin = map_->origin();
-  const double oc = std::cos(origin.yaw), os = std::sin(origin.yaw);
   for (std::size_t i = 0; i < set.size(); ++i) {
-    // The particle in the grid frame, in cells.
-    const double rx = set.x[i] - origin.x, ry = set.y[i] - origin.y;
-    const double px = (oc * rx + os * ry) * inv_res, py = (-os * rx + oc * ry) * inv_res;
-    const double yaw = set.yaw[i] - origin.yaw;
-    const double c = std::cos(yaw), s = std::sin(yaw);
+    ends.place(set.x[i], set.y[i], set.yaw[i]);
     double p = 1.0, agree = 0.0;
     for (std::size_t j = 0; j < beams; ++j) {
-      const double gx = px + c * ex[j] - s * ey[j];
-      const double gy = py + s * ex[j] + c * ey[j];
-      if (gx >= 0.0 && gy >= 0.0 && gx < w && gy < h) {
-        const std::size_t k = static_cast<std::size_t>(gy) * w + static_cast<std::size_t>(gx);
-        p += table[k];
-        agree += pz[k];
-      } else {
-        p += cube_outside_;
-        agree += pz_outside_;
-      }
+      const std::ptrdiff_t k = ends.cell(j);
+      p += k >= 0 ? table[k] : cube_outside_;
+      agree += k >= 0 ? pz[k] : pz_outside_;
     }
     (*out)[i] = p;
     (*mean_pz)[i] = beams ? agree / static_cast<double>(beams) : 0.0;
@@ -229,13 +245,8 @@ void SensorModel::evaluateField(const PlanarScan& scan, const ParticleSet& set,
 void SensorModel::evaluateFieldProb(const PlanarScan& scan, const ParticleSet& set, bool converged,
                                     std::vector<double>* out, std::vector<double>* mean_pz) const {
   refreshTables(scan.range_max);
-  std::vector<double> ex, ey;
-  endPointsInCells(scan, map_->resolution(), &ex, &ey);
-  const std::size_t beams = ex.size(), n = set.size();
-  const int w = map_->width(), h = map_->height();
-  const double inv_res = 1.0 / map_->resolution();
-  const geometry::Pose2& origin = map_->origin();
-  const double oc = std::cos(origin.yaw), os = std::sin(origin.yaw);
+  EndPointCells ends(*map_, scan);
+  const std::size_t beams = ends.beams(), n = set.size();
   const bool skipping = params_.do_beamskip && converged;
   const double independent = params_.independent_beams;
   auto scale = [independent](std::size_t used) {
@@ -246,17 +257,12 @@ void SensorModel::evaluateFieldProb(const PlanarScan& scan, const ParticleSet& s
   std::vector<std::size_t> agree(skipping ? beams : 0, 0);
   if (skipping) scratch_.resize(n * beams);
   for (std::size_t i = 0; i < n; ++i) {
-    const double rx = set.x[i] - origin.x, ry = set.y[i] - origin.y;
-    const double px = (oc * rx + os * ry) * inv_res, py = (-os * rx + oc * ry) * inv_res;
-    const double yaw = set.yaw[i] - origin.yaw;
-    const double c = std::cos(yaw), s = std::sin(yaw);
+    ends.place(set.x[i], set.y[i], set.yaw[i]);
     double log_p = 0.0, score = 0.0;
     for (std::size_t j = 0; j < beams; ++j) {
-      const double gx = px + c * ex[j] - s * ey[j];
-      const double gy = py + s * ex[j] + c * ey[j];
+      const std::ptrdiff_t k = ends.cell(j);
       float lz = log_outside_, pz = pz_outside_;
-      if (gx >= 0.0 && gy >= 0.0 && gx < w && gy < h) {
-        const std::size_t k = static_cast<std::size_t>(gy) * w + static_cast<std::size_t>(gx);
+      if (k >= 0) {
         lz = log_table_[k];
         pz = pz_table_[k];
         if (skipping && dist[k] < skip_d) ++agree[j];
