@@ -247,6 +247,18 @@ class MclTest(MclFixture):
                     self.assertEqual(t.header.frame_id, "map")
         self.assertEqual(publishers, {"/mcl"})
 
+    def test_9_the_estimate_is_saved_for_a_restart(self):
+        # save_pose_rate 0.5 Hz: stopped for 2.5 s, ~initial_pose_* hold where the robot is.
+        self.driver.nearest_start()
+        self.driver.drive(3.0)  # ends with a stop
+        wait_sim_time(rospy.Time.now().to_sec() + 2.5)
+        x, y, yaw = pose_of(self.truth.latest())
+        saved = (rospy.get_param("mcl/initial_pose_x"), rospy.get_param("mcl/initial_pose_y"),
+                 rospy.get_param("mcl/initial_pose_a"))
+        self.assertLessEqual(math.hypot(saved[0] - x, saved[1] - y), NEAR, saved)
+        self.assertLessEqual(abs(angle_diff(saved[2], yaw)), NEAR_YAW, saved)
+        self.assertGreater(rospy.get_param("mcl/initial_cov_xx"), 0.0)
+
     def test_8_bad_parameter_exits_with_one_line(self):
         binary = roslib.packages.find_node("whereami", "mcl")[0]
         p = subprocess.run([binary, "__name:=bad_mcl", "_kld_err:=-1.0"], stdout=subprocess.PIPE,
