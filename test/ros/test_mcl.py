@@ -29,9 +29,15 @@ from sim_helpers import (WALL_TIMEOUT, Recorder, WaypointDriver, angle_diff, pos
 
 ARENA_LOOP = [(-1.2, -0.7), (2.6, -0.7), (2.6, 0.5), (-1.2, 0.5)]  # clear of every solid
 NEAR, NEAR_YAW, HOLD = 0.25, 0.15, 2.0
-# mcl.test kidnap:=false leaves the kidnap cases out, for a world where recovery is not
-# expected (docs/mcl.md).
-KIDNAP_SKIPPED = "kidnap:=false: the kidnap cases are not run in this world"
+
+
+def without_kidnap_cases(cls, argv):
+    """mcl.test kidnap:=false passes --no-kidnap: the kidnap cases are then not part of the
+    suite at all (a skipped case would be counted as passed)."""
+    if "--no-kidnap" in argv:
+        for name in [n for n in dir(cls) if n.startswith("test_") and "kidnap" in n]:
+            delattr(cls, name)
+    return cls
 
 
 class MclFixture(unittest.TestCase):
@@ -186,8 +192,6 @@ class MclTest(MclFixture):
         self.assertLessEqual(rmse_yaw, 0.03, "yaw RMSE %.3f rad" % rmse_yaw)
 
     def test_3_kidnapped_recovers_within_20_s(self):
-        if not rospy.get_param("~kidnap", True):
-            self.skipTest(KIDNAP_SKIPPED)
         self.teleport_to(self.kidnap_target(random.Random(1)))
         took = self.drive_until_localised(20.0)
         self.assertIsNotNone(took, "not recovered within 20 s")
@@ -270,4 +274,4 @@ class MclTest(MclFixture):
 
 
 if __name__ == "__main__":
-    rostest.rosrun("whereami", "test_mcl", MclTest, sys.argv)
+    rostest.rosrun("whereami", "test_mcl", without_kidnap_cases(MclTest, sys.argv), sys.argv)

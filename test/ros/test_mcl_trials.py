@@ -10,7 +10,7 @@ import rospy
 import rostest
 
 from sim_helpers import pose_of
-from test_mcl import KIDNAP_SKIPPED, MclFixture
+from test_mcl import MclFixture, without_kidnap_cases
 
 
 class MclTrials(MclFixture):
@@ -32,8 +32,6 @@ class MclTrials(MclFixture):
         self.assertGreaterEqual(ok, 0.9 * len(times), "localised in %d of %d: %s" % (ok, len(times), times))
 
     def test_2_kidnapped(self):
-        if not rospy.get_param("~kidnap", True):
-            self.skipTest(KIDNAP_SKIPPED)
         ok, times = 0, []
         for k in range(self.trials()):
             rng = random.Random(200 + k)
@@ -51,4 +49,5 @@ class MclTrials(MclFixture):
 
 
 if __name__ == "__main__":
-    rostest.rosrun("whereami", "test_mcl_trials", MclTrials, sys.argv)
+    rostest.rosrun("whereami", "test_mcl_trials", without_kidnap_cases(MclTrials, sys.argv),
+                   sys.argv)
