@@ -411,7 +411,7 @@ class MclNode {
       t.transform = toTransform(odom_in_map_);
       tf_broadcaster_.sendTransform(t);
     }
-    savePose(stamp);
+    savePose(stamp, base_in_odom);
   }
 
   void publishPose(const ros::Time& stamp) {
@@ -464,20 +464,23 @@ class MclNode {
     status_pub_.publish(s);
   }
 
-  void savePose(const ros::Time& stamp) {
-    if (config_.save_pose_rate <= 0.0 || !filter_->estimate().valid) return;
+  /// Store where the robot is now, (map <- odom) * (odom <- base) at this scan, as amcl does:
+  /// the last filter update's estimate lags by up to update_min_d / update_min_a.
+  void savePose(const ros::Time& stamp, const Pose2& base_in_odom) {
+    if (config_.save_pose_rate <= 0.0 || !have_transform_ || !filter_->estimate().valid) return;
     if (!last_save_.isZero() && (stamp - last_save_).toSec() < 1.0 / config_.save_pose_rate &&
         stamp >= last_save_) {
       return;
     }
     last_save_ = stamp;
     const auto& e = filter_->estimate();
-    initial_pose_ = e.pose;
+    const Pose2 now = odom_in_map_.compose(base_in_odom);
+    initial_pose_ = now;
     initial_cov_ = Eigen::Matrix3d::Zero();
     for (int i = 0; i < 3; ++i) initial_cov_(i, i) = e.covariance(i, i);
-    pnh_.setParam("initial_pose_x", e.pose.x);
-    pnh_.setParam("initial_pose_y", e.pose.y);
-    pnh_.setParam("initial_pose_a", e.pose.yaw);
+    pnh_.setParam("initial_pose_x", now.x);
+    pnh_.setParam("initial_pose_y", now.y);
+    pnh_.setParam("initial_pose_a", now.yaw);
     pnh_.setParam("initial_cov_xx", e.covariance(0, 0));
     pnh_.setParam("initial_cov_yy", e.covariance(1, 1));
     pnh_.setParam("initial_cov_aa", e.covariance(2, 2));
