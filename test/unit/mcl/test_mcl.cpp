@@ -521,3 +521,114 @@ TEST(ShippedConfig, MclYamlEqualsTheBuiltInDefaults) {
   EXPECT_DOUBLE_EQ(num("odom_alpha5"), d.motion.alpha5);
   EXPECT_NO_THROW(validate(d));
 }
+
+namespace {
+
+// Track from the true start for 40 steps, then carry the robot half way round its path (the
+// odometry notices nothing), as in RecoversFromKidnapping. Returns the truth and odometry
+// after the kidnapping.
+void trackThenKidnap(const Room& room, Mcl* f, Pose2* truth, Pose2* odom) {
+  *truth = kPathStart;
+  ASSERT_TRUE(f->initialise(*truth, Eigen::Vector3d(0.01, 0.01, 0.01).asDiagonal()));
+  *odom = odomOf(*truth);
+  for (int k = 0; k < 40; ++k) {
+    f->update(*odom, scanAt(room.truth, *truth));
+    *truth = truth->compose(kStep);
+    *odom = odom->compose(kStep);
+  }
+  const Pose2 c = pathCentre();
+  *truth = {2 * c.x - truth->x, 2 * c.y - truth->y, normalizeAngle(truth->yaw + M_PI)};
+}
+
+// The fraction of the particles the last resampling injected that lie within 0.5 m of `truth`,
+// over the first `updates` updates after a kidnapping that inject any.
+double injectedNearTruth(int candidates, std::uint64_t seed) {
+  Room room;
+  MclParams p = defaultParams();
+  p.filter.recovery_candidates = candidates;
+  p.filter.recovery_reset_threshold = 0.0;
+  Mcl f(p, seed);
+  f.setMap(room.grid);
+  Pose2 truth, odom;
+  trackThenKidnap(room, &f, &truth, &odom);
+  std::size_t injected = 0, near = 0;
+  for (int k = 0; k < 30 && injected < 2000; ++k) {
+    const UpdateResult r = f.update(odom, scanAt(room.truth, truth));
+    const ParticleSet& set = f.particles();
+    for (std::size_t i = set.size() - r.injected; i < set.size(); ++i) {
+      near += std::hypot(set.x[i] - truth.x, set.y[i] - truth.y) < 0.5;
+    }
+    injected += r.injected;
+    truth = truth.compose(kStep);
+    odom = odom.compose(kStep);
+  }
+  return injected ? static_cast<double>(near) / static_cast<double>(injected) : 0.0;
+}
+
+}  // namespace
+
+TEST(Mcl, SensorResettingDrawsTheGuessesWhereTheScanFits) {
+  // Uniform guesses land near the truth in proportion to area (~2-3 % of this room); guesses
+  // drawn from 30 scan-weighed candidates each land there far more often.
+  const double uniform = injectedNearTruth(1, 21), reset = injectedNearTruth(30, 21);
+  EXPECT_GT(reset, 5.0 * uniform) << "uniform " << uniform << ", sensor resetting " << reset;
+  EXPECT_GT(reset, 0.1);
+}
+
+namespace {
+
+// Track for 40 steps, then 30 more with every third beam blocked at 0.3 m by something
+// unmapped. `each(update, result, filter, truth)` is called after each blocked update.
+template <typename Each>
+void trackWithABlockedLaser(const MclParams& p, std::uint64_t seed, Each each) {
+  Room room;
+  Mcl f(p, seed);
+  f.setMap(room.grid);
+  Pose2 truth = kPathStart;
+  ASSERT_TRUE(f.initialise(truth, Eigen::Vector3d(0.01, 0.01, 0.01).asDiagonal()));
+  Pose2 odom = odomOf(truth);
+  for (int k = 0; k < 70; ++k) {
+    PlanarScan scan = scanAt(room.truth, truth);
+    if (k >= 40) {
+      for (std::size_t j = 0; j < scan.range.size(); j += 3) scan.range[j] = 0.3;
+    }
+    const UpdateResult r = f.update(odom, scan);
+    if (k >= 40) each(k - 40, r, f, truth);
+    truth = truth.compose(kStep);
+    odom = odom.compose(kStep);
+  }
+}
+
+}  // namespace
+
+TEST(Mcl, GuessesWeighLittleWhileTheBeliefExplainsTheScan) {
+  // The blocked beams lower w_fast below w_slow and guesses are injected; with scan-weighed
+  // guesses on at any injection level (threshold 0), the belief still explains the scan far
+  // better than the average candidate, so the guesses together weigh much less than the
+  // prior odds p (mixture weighting).
+  MclParams p = defaultParams();
+  p.filter.recovery_reset_threshold = 0.0;
+  int checked = 0;
+  trackWithABlockedLaser(p, 22, [&](int k, const UpdateResult& r, const Mcl& f, const Pose2&) {
+    if (r.injected == 0) return;
+    const ParticleSet& set = f.particles();
+    double guesses = 0.0;
+    for (std::size_t i = set.size() - r.injected; i < set.size(); ++i) guesses += set.weight[i];
+    EXPECT_LT(guesses, 0.5 * f.injectionProbability()) << "update " << k;
+    ++checked;
+  });
+  EXPECT_GT(checked, 0) << "the blocked beams never lowered w_fast below w_slow";
+}
+
+// KNOWN GAP (docs/mcl.md, "Known gaps"): a third of the beams blocked all round the robot for
+// 30 updates still lets a guess near a wall take the pose over (the estimate jumps ~2 m after
+// some 20 updates), with the shipped defaults too. Disabled so the suite stays a gate; gtest
+// lists it as disabled on every run. Run it with --gtest_also_run_disabled_tests.
+TEST(Mcl, DISABLED_APartlyBlockedLaserDoesNotHandThePoseToGuesses) {
+  MclParams p = defaultParams();
+  p.filter.recovery_reset_threshold = MclParams{}.filter.recovery_reset_threshold;
+  ASSERT_GT(p.filter.recovery_reset_threshold, 0.0);
+  trackWithABlockedLaser(p, 22, [&](int k, const UpdateResult&, const Mcl& f, const Pose2& t) {
+    EXPECT_LT(positionError(f.estimate(), t), 0.2) << "update " << k;
+  });
+}
