@@ -112,29 +112,25 @@ whereami_node(world src/nodes/world_node.cpp)
 whereami_node(mcl src/nodes/mcl_node.cpp)
 add_dependencies(mcl ${PROJECT_NAME}_gencfg)
 
+# Executables on the core alone (benchmarks, tools), which find the repository's files
+# through WHEREAMI_SOURCE_DIR.
+function(whereami_core_executable name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} whereami_core ${ARGN})
+  target_compile_definitions(${name} PRIVATE WHEREAMI_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  target_compile_options(${name} PRIVATE ${WHEREAMI_WARNINGS})
+  install(TARGETS ${name} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+endfunction()
+
 # Google Benchmark harness of the hot paths (scripts/whereami bench runs it).
 find_package(benchmark QUIET)
 if(benchmark_FOUND)
-  add_executable(bench_world bench/bench_world.cpp)
-  target_link_libraries(bench_world whereami_core benchmark::benchmark)
-  target_compile_definitions(bench_world PRIVATE WHEREAMI_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-  target_compile_options(bench_world PRIVATE ${WHEREAMI_WARNINGS})
-  install(TARGETS bench_world RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/bench/bench_mcl.cpp")
-    add_executable(bench_mcl bench/bench_mcl.cpp)
-    target_link_libraries(bench_mcl whereami_core benchmark::benchmark)
-    target_compile_definitions(bench_mcl PRIVATE WHEREAMI_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-    target_compile_options(bench_mcl PRIVATE ${WHEREAMI_WARNINGS})
-    install(TARGETS bench_mcl RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-  endif()
+  whereami_core_executable(bench_world bench/bench_world.cpp benchmark::benchmark)
+  whereami_core_executable(bench_mcl bench/bench_mcl.cpp benchmark::benchmark)
 endif()
 
 # Offline MCL trials against the core simulator (no ROS): measured defaults, docs/mcl.md.
-add_executable(mcl_trials tools/mcl_trials.cpp)
-target_link_libraries(mcl_trials whereami_core)
-target_compile_definitions(mcl_trials PRIVATE WHEREAMI_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-target_compile_options(mcl_trials PRIVATE ${WHEREAMI_WARNINGS})
-install(TARGETS mcl_trials RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+whereami_core_executable(mcl_trials tools/mcl_trials.cpp)
 
 install(DIRECTORY maps config launch worlds urdf
   DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}
@@ -150,25 +146,24 @@ catkin_install_python(PROGRAMS
 # Tests: gtest unit tests of the core (no roscore), rostests of the nodes.
 # ---------------------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)
-  catkin_add_gtest(test_map_loader
+  # gtest unit tests of the core: no ROS, the repository's files through WHEREAMI_SOURCE_DIR.
+  function(whereami_core_gtest name)
+    catkin_add_gtest(${name} ${ARGN})
+    target_link_libraries(${name} whereami_core gtest_main)
+    target_compile_definitions(${name} PRIVATE WHEREAMI_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+    target_compile_options(${name} PRIVATE ${WHEREAMI_WARNINGS})
+  endfunction()
+  whereami_core_gtest(test_map_loader
     test/unit/map/test_map_loader.cpp
     test/unit/map/test_occupancy_grid.cpp)
-  target_link_libraries(test_map_loader whereami_core gtest_main)
-  target_compile_definitions(test_map_loader PRIVATE WHEREAMI_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-  target_compile_options(test_map_loader PRIVATE ${WHEREAMI_WARNINGS})
-
-  catkin_add_gtest(test_sim
+  whereami_core_gtest(test_sim
     test/unit/sim/test_robot_model.cpp
     test/unit/sim/test_world.cpp
     test/unit/sim/test_physics.cpp
     test/unit/sim/test_diff_drive.cpp
     test/unit/sim/test_simulator.cpp
     test/unit/sim/test_camera_renderer.cpp)
-  target_link_libraries(test_sim whereami_core gtest_main)
-  target_compile_definitions(test_sim PRIVATE WHEREAMI_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-  target_compile_options(test_sim PRIVATE ${WHEREAMI_WARNINGS})
-
-  catkin_add_gtest(test_mcl
+  whereami_core_gtest(test_mcl
     test/unit/mcl/test_motion_model.cpp
     test/unit/mcl/test_likelihood_map.cpp
     test/unit/mcl/test_sensor_model.cpp
@@ -176,9 +171,6 @@ if(CATKIN_ENABLE_TESTING)
     test/unit/mcl/test_resampling.cpp
     test/unit/mcl/test_clustering.cpp
     test/unit/mcl/test_mcl.cpp)
-  target_link_libraries(test_mcl whereami_core gtest_main)
-  target_compile_definitions(test_mcl PRIVATE WHEREAMI_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-  target_compile_options(test_mcl PRIVATE ${WHEREAMI_WARNINGS})
 
   catkin_add_gtest(test_conversions test/unit/ros/test_conversions.cpp)
   target_link_libraries(test_conversions whereami_ros gtest_main)
