@@ -101,25 +101,6 @@ mcl::MclParams toParams(const whereami::MCLConfig& c) {
   return p;
 }
 
-Pose2 toPose2(const geometry_msgs::Transform& t) {
-  geometry_msgs::Pose p;
-  p.position.x = t.translation.x;
-  p.position.y = t.translation.y;
-  p.position.z = t.translation.z;
-  p.orientation = t.rotation;
-  return conv::fromPoseMsg(p);
-}
-
-geometry_msgs::Transform toTransform(const Pose2& p) {
-  const geometry_msgs::Pose m = conv::toPoseMsg(p);
-  geometry_msgs::Transform t;
-  t.translation.x = m.position.x;
-  t.translation.y = m.position.y;
-  t.translation.z = 0.0;
-  t.rotation = m.orientation;
-  return t;
-}
-
 class MclNode {
  public:
   MclNode() : pnh_("~"), tf_listener_(tf_buffer_), reconfigure_(pnh_) {
@@ -271,15 +252,11 @@ class MclNode {
       const auto moved =
           tf_buffer_.lookupTransform(config_.base_frame_id, ros::Time(0), config_.base_frame_id,
                                      msg->header.stamp, config_.odom_frame_id, ros::Duration(0.2));
-      pose = pose.compose(toPose2(moved.transform).inverse());
+      pose = pose.compose(conv::fromTransformMsg(moved.transform).inverse());
     } catch (const tf2::TransformException&) {
       // No odometry for that stamp (e.g. a zero stamp): use the pose as given.
     }
-    Eigen::Matrix3d cov;
-    const int idx[3] = {0, 1, 5};
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) cov(i, j) = msg->pose.covariance[idx[i] * 6 + idx[j]];
-    }
+    const Eigen::Matrix3d cov = conv::fromCovarianceMsg(msg->pose.covariance);
     std::string why;
     if (!filter_->initialise(pose, cov, &why)) {
       ROS_ERROR("mcl: initialpose (%.2f, %.2f, %.2f) rejected: %s", pose.x, pose.y, pose.yaw,
@@ -367,9 +344,9 @@ class MclNode {
     }
     Pose2 base_in_odom;
     try {
-      base_in_odom =
-          toPose2(tf_buffer_.lookupTransform(config_.odom_frame_id, config_.base_frame_id, stamp)
-                      .transform);
+      base_in_odom = conv::fromTransformMsg(
+          tf_buffer_.lookupTransform(config_.odom_frame_id, config_.base_frame_id, stamp)
+              .transform);
     } catch (const tf2::TransformException& e) {
       ++skipped_scans_;
       ROS_WARN_THROTTLE(5.0, "mcl: no odometry %s <- %s at the scan's time: %s",
@@ -408,7 +385,7 @@ class MclNode {
       t.header.stamp = stamp + ros::Duration(config_.transform_tolerance);
       t.header.frame_id = config_.global_frame_id;
       t.child_frame_id = config_.odom_frame_id;
-      t.transform = toTransform(odom_in_map_);
+      t.transform = conv::toTransformMsg(odom_in_map_);
       tf_broadcaster_.sendTransform(t);
     }
     savePose(stamp, base_in_odom);
@@ -420,10 +397,7 @@ class MclNode {
     m.header.stamp = stamp;
     m.header.frame_id = config_.global_frame_id;
     m.pose.pose = conv::toPoseMsg(e.pose);
-    const int idx[3] = {0, 1, 5};
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) m.pose.covariance[idx[i] * 6 + idx[j]] = e.covariance(i, j);
-    }
+    m.pose.covariance = conv::toCovarianceMsg(e.covariance);
     pose_pub_.publish(m);
   }
 

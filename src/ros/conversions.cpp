@@ -24,6 +24,45 @@ geometry::Pose2 fromPoseMsg(const geometry_msgs::Pose& pose) {
   return {pose.position.x, pose.position.y, yaw};
 }
 
+geometry::Pose2 fromTransformMsg(const geometry_msgs::Transform& transform) {
+  geometry_msgs::Pose p;
+  p.position.x = transform.translation.x;
+  p.position.y = transform.translation.y;
+  p.orientation = transform.rotation;
+  return fromPoseMsg(p);
+}
+
+geometry_msgs::Transform toTransformMsg(const geometry::Pose2& pose) {
+  const geometry_msgs::Pose m = toPoseMsg(pose);
+  geometry_msgs::Transform t;
+  t.translation.x = m.position.x;
+  t.translation.y = m.position.y;
+  t.translation.z = 0.0;
+  t.rotation = m.orientation;
+  return t;
+}
+
+namespace {
+constexpr int kPlanarIndex[3] = {0, 1, 5};  // x, y, yaw among x y z roll pitch yaw
+}
+
+Eigen::Matrix3d fromCovarianceMsg(const boost::array<double, 36>& covariance) {
+  Eigen::Matrix3d c;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) c(i, j) = covariance[kPlanarIndex[i] * 6 + kPlanarIndex[j]];
+  }
+  return c;
+}
+
+boost::array<double, 36> toCovarianceMsg(const Eigen::Matrix3d& covariance) {
+  boost::array<double, 36> m;
+  m.fill(0.0);
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) m[kPlanarIndex[i] * 6 + kPlanarIndex[j]] = covariance(i, j);
+  }
+  return m;
+}
+
 nav_msgs::OccupancyGrid toOccupancyGridMsg(const map::OccupancyGrid& grid,
                                            const std::string& frame_id, const ros::Time& stamp) {
   nav_msgs::OccupancyGrid msg;

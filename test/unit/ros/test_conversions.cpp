@@ -17,6 +17,32 @@ TEST(Conversions, PoseRoundTrip) {
   }
 }
 
+TEST(Conversions, TransformRoundTripDropsHeight) {
+  const geometry_msgs::Transform t = conv::toTransformMsg(Pose2{-3.0, 0.5, -2.5});
+  EXPECT_DOUBLE_EQ(t.translation.z, 0.0);
+  EXPECT_NEAR(t.rotation.z * t.rotation.z + t.rotation.w * t.rotation.w, 1.0, 1e-12);
+  geometry_msgs::Transform raised = t;
+  raised.translation.z = 0.7;
+  const Pose2 back = conv::fromTransformMsg(raised);
+  EXPECT_DOUBLE_EQ(back.x, -3.0);
+  EXPECT_DOUBLE_EQ(back.y, 0.5);
+  EXPECT_NEAR(back.yaw, -2.5, 1e-12);
+}
+
+TEST(Conversions, CovarianceGoesToTheXYYawEntries) {
+  Eigen::Matrix3d c;
+  c << 1, 2, 3, 2, 4, 5, 3, 5, 6;
+  const auto m = conv::toCovarianceMsg(c);
+  EXPECT_EQ(m[0], 1);
+  EXPECT_EQ(m[1], 2);
+  EXPECT_EQ(m[5], 3);   // x-yaw
+  EXPECT_EQ(m[7], 4);   // y-y
+  EXPECT_EQ(m[30], 3);  // yaw-x
+  EXPECT_EQ(m[35], 6);  // yaw-yaw
+  EXPECT_EQ(m[14], 0);  // z-z untouched
+  EXPECT_EQ(conv::fromCovarianceMsg(m), c);
+}
+
 TEST(Conversions, OccupancyGridRoundTrip) {
   OccupancyGrid g(3, 2, 0.05, Pose2{-1.0, 2.0, 0.0}, OccupancyGrid::kFree);
   g.at(2, 1) = OccupancyGrid::kOccupied;
