@@ -47,7 +47,7 @@ laser_likelihood_max_dist: 2.0  # [m] cap of the distance field (likelihood-fiel
 laser_independent_beams: 10.0 # likelihood_field_prob: the scan weighs as this many independent beams (<= 0: all, amcl)
 do_beamskip: true             # likelihood_field_prob: leave out beams most particles cannot explain (when converged)
 beam_skip_distance: 0.5       # [m] a beam ending this close to an obstacle agrees with the particle
-beam_skip_threshold: 0.3      # fraction of particles a beam must agree with to be kept
+beam_skip_threshold: 0.3      # share of the particles' weight a beam must agree with to be kept
 beam_skip_error_threshold: 0.9  # if this fraction of beams would be skipped, keep them all
 
 # --- odometry model ---

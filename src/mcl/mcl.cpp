@@ -175,7 +175,16 @@ UpdateResult Mcl::update(const Pose2& odom_pose, const PlanarScan& scan, bool fo
   }
   const double per_beam = prior > 0.0 ? agreement / prior : 0.0;
   // The scan's evidence for the belief, log sum_i w_i p(z | x_i): recovery weighs scan-selected
-  // guesses against it.
+  // guesses against it, on the same beams the guesses are scored on, all of them. With beam
+  // skipping the belief would be scored only on the beams it explains: at a wrong place those
+  // leave out the very beams that tell the places apart, and the guesses found where the scan
+  // really fits would never outweigh it.
+  log_evidence_ = NAN;
+  if (sensor_.lastSkippedBeams() > 0) {
+    bool all_log = false;
+    sensor_.evaluate(scan, particles_, false, &unskipped_, &all_log);
+    log_evidence_ = logEvidence(particles_.weight, unskipped_, all_log);
+  }
   if (log_domain) {
     const double lmax = *std::max_element(likelihood_.begin(), likelihood_.end());
     double sum = 0.0;
@@ -183,14 +192,14 @@ UpdateResult Mcl::update(const Pose2& odom_pose, const PlanarScan& scan, bool fo
       particles_.weight[i] *= std::exp(likelihood_[i] - lmax);
       sum += particles_.weight[i];
     }
-    log_evidence_ = lmax + std::log(sum);
+    if (std::isnan(log_evidence_)) log_evidence_ = lmax + std::log(sum);
   } else {
     double sum = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
       particles_.weight[i] *= likelihood_[i];
       sum += particles_.weight[i];
     }
-    log_evidence_ = std::log(sum);
+    if (std::isnan(log_evidence_)) log_evidence_ = std::log(sum);
   }
   belief_count_ = n;
   const double total = particles_.normalise();
@@ -314,8 +323,32 @@ double Mcl::drawRecoveryParticles(const PlanarScan& scan, std::size_t count, std
   return log_mean;
 }
 
+double Mcl::logEvidence(const std::vector<double>& weight, const std::vector<double>& likelihood,
+                        bool log_domain) {
+  double lmax = 0.0;
+  if (log_domain) lmax = *std::max_element(likelihood.begin(), likelihood.end());
+  double sum = 0.0;
+  for (std::size_t i = 0; i < weight.size(); ++i) {
+    sum += weight[i] * (log_domain ? std::exp(likelihood[i] - lmax) : likelihood[i]);
+  }
+  return lmax + std::log(sum);
+}
+
 void Mcl::refreshEstimate() {
-  clusters_ = clusterParticles(particles_, params_.filter.kld.bins, &bins_);
+  // The estimate is the belief's: freshly injected guesses, not yet weighed by any scan, are
+  // left out. In a small map they are dense enough to chain the belief's bins to others and
+  // inflate its cluster's covariance (dropping `converged`, and with it beam skipping, in the
+  // middle of an occlusion). A guess the next scan confirms is resampled into the belief.
+  const ParticleSet* set = &particles_;
+  if (belief_count_ > 0 && belief_count_ < particles_.size()) {
+    belief_view_.resize(belief_count_);
+    std::copy_n(particles_.x.begin(), belief_count_, belief_view_.x.begin());
+    std::copy_n(particles_.y.begin(), belief_count_, belief_view_.y.begin());
+    std::copy_n(particles_.yaw.begin(), belief_count_, belief_view_.yaw.begin());
+    std::copy_n(particles_.weight.begin(), belief_count_, belief_view_.weight.begin());
+    if (belief_view_.normalise() > 0.0) set = &belief_view_;
+  }
+  clusters_ = clusterParticles(*set, params_.filter.kld.bins, &bins_);
   estimate_ = Estimate{};
   if (clusters_.empty()) return;
   const Cluster& best = clusters_.front();

@@ -254,10 +254,16 @@ void SensorModel::evaluateFieldProb(const PlanarScan& scan, const ParticleSet& s
   };
   const auto& dist = map_->obstacleDistances();
   const float skip_d = static_cast<float>(params_.beam_skip_distance);
-  std::vector<std::size_t> agree(skipping ? beams : 0, 0);
+  // Agreement is weighed by the particles' prior weights, not counted: a beam is kept when
+  // enough of the *belief* explains it. Counting would let a crowd of light recovery guesses,
+  // which explain nothing in particular, switch skipping off just when an occlusion needs it.
+  std::vector<double> agree(skipping ? beams : 0, 0.0);
+  double total_weight = 0.0;
   if (skipping) scratch_.resize(n * beams);
   for (std::size_t i = 0; i < n; ++i) {
     ends.place(set.x[i], set.y[i], set.yaw[i]);
+    const double w = set.weight[i];
+    total_weight += w;
     double log_p = 0.0, score = 0.0;
     for (std::size_t j = 0; j < beams; ++j) {
       const std::ptrdiff_t k = ends.cell(j);
@@ -265,7 +271,7 @@ void SensorModel::evaluateFieldProb(const PlanarScan& scan, const ParticleSet& s
       if (k >= 0) {
         lz = log_table_[k];
         pz = pz_table_[k];
-        if (skipping && dist[k] < skip_d) ++agree[j];
+        if (skipping && dist[k] < skip_d) agree[j] += w;
       }
       score += pz;
       if (skipping)
@@ -277,11 +283,11 @@ void SensorModel::evaluateFieldProb(const PlanarScan& scan, const ParticleSet& s
     (*mean_pz)[i] = beams ? score / static_cast<double>(beams) : 0.0;
   }
   if (!skipping) return;
-  // Keep the beams that enough particles explain; if too few are left, keep them all.
+  // Keep the beams that enough of the belief explains; if too few are left, keep them all.
   std::vector<char> use(beams, 0);
   std::size_t skipped = 0;
   for (std::size_t j = 0; j < beams; ++j) {
-    use[j] = static_cast<double>(agree[j]) / static_cast<double>(n) > params_.beam_skip_threshold;
+    use[j] = total_weight > 0.0 && agree[j] / total_weight > params_.beam_skip_threshold;
     if (!use[j]) ++skipped;
   }
   if (static_cast<double>(skipped) >=

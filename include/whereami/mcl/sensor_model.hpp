@@ -51,7 +51,7 @@ struct LaserModelParams {
   double independent_beams = 10.0;
   bool do_beamskip = true;                 ///< likelihood_field_prob only
   double beam_skip_distance = 0.5;         ///< m
-  double beam_skip_threshold = 0.3;        ///< fraction of particles that must agree with a beam
+  double beam_skip_threshold = 0.3;        ///< weight fraction of particles agreeing with a beam
   double beam_skip_error_threshold = 0.9;  ///< fraction of skipped beams that disables skipping
 };
 

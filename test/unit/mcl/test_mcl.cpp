@@ -620,15 +620,22 @@ TEST(Mcl, GuessesWeighLittleWhileTheBeliefExplainsTheScan) {
   EXPECT_GT(checked, 0) << "the blocked beams never lowered w_fast below w_slow";
 }
 
-// KNOWN GAP (docs/mcl.md, "Known gaps"): a third of the beams blocked all round the robot for
-// 30 updates still lets a guess near a wall take the pose over (the estimate jumps ~2 m after
-// some 20 updates), with the shipped defaults too. Disabled so the suite stays a gate; gtest
-// lists it as disabled on every run. Run it with --gtest_also_run_disabled_tests.
-TEST(Mcl, DISABLED_APartlyBlockedLaserDoesNotHandThePoseToGuesses) {
+// A third of the beams blocked all round the robot for 30 updates: the belief still explains
+// the rest, beam skipping (weighed by the belief, not by the crowd of guesses) leaves the
+// blocked beams out, and the estimate stays on the belief (fresh guesses are not part of it),
+// so no guess near a wall takes the pose over. Several seeds: this failed for some before.
+TEST(Mcl, APartlyBlockedLaserDoesNotHandThePoseToGuesses) {
   MclParams p = defaultParams();
   p.filter.recovery_reset_threshold = MclParams{}.filter.recovery_reset_threshold;
   ASSERT_GT(p.filter.recovery_reset_threshold, 0.0);
-  trackWithABlockedLaser(p, 22, [&](int k, const UpdateResult&, const Mcl& f, const Pose2& t) {
-    EXPECT_LT(positionError(f.estimate(), t), 0.2) << "update " << k;
-  });
+  for (std::uint64_t seed : {22u, 1u, 2u, 3u, 4u, 5u, 6u, 7u}) {
+    int injected = 0;
+    trackWithABlockedLaser(
+        p, seed, [&](int k, const UpdateResult& r, const Mcl& f, const Pose2& t) {
+          injected += r.injected > 0;
+          EXPECT_LT(positionError(f.estimate(), t), 0.2) << "seed " << seed << " update " << k;
+          EXPECT_TRUE(f.estimate().converged) << "seed " << seed << " update " << k;
+        });
+    EXPECT_GT(injected, 0) << "seed " << seed << ": the occlusion never set recovery going";
+  }
 }
