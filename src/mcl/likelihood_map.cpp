@@ -102,27 +102,57 @@ double LikelihoodMap::castRay(double x, double y, double yaw, double max_range) 
   const double a = toGridYaw(yaw);
   const double dx = std::cos(a), dy = std::sin(a);
   const double t_max = max_range / resolution_;  // cells
-  double t = 0.0;
   // Leaping by the distance to the nearest non-free cell minus the worst case of the point's
   // offset in its cell and that cell's half extent (sqrt 2 cells) never skips a non-free cell;
-  // near obstacles the ray walks cell boundary to cell boundary (Amanatides & Woo).
+  // near obstacles the ray walks cell to cell (Amanatides & Woo) on integer cell indices, so
+  // a ray running along a cell boundary (yaw 0 or pi from a point on a grid line) still
+  // moves a whole cell per step.
   constexpr double kSafety = 1.5;
+  const int sx = dx > 0.0 ? 1 : -1, sy = dy > 0.0 ? 1 : -1;
+  const double tdx = dx != 0.0 ? 1.0 / std::fabs(dx) : INFINITY;
+  const double tdy = dy != 0.0 ? 1.0 / std::fabs(dy) : INFINITY;
+  double t = 0.0;
   while (t < t_max) {
     const double qx = px + t * dx, qy = py + t * dy;
-    const int cx = static_cast<int>(std::floor(qx)), cy = static_cast<int>(std::floor(qy));
+    int cx = static_cast<int>(std::floor(qx)), cy = static_cast<int>(std::floor(qy));
     if (cx < 0 || cy < 0 || cx >= width_ || cy >= height_) break;
-    const float d = free_distance_[index(cx, cy)];
+    float d = free_distance_[index(cx, cy)];
     if (d <= 0.0f) break;
     if (d > 2.0f) {
       t += d - kSafety;
       continue;
     }
-    // Step to the next cell boundary along the ray.
-    const double tx = dx > 0.0 ? (cx + 1 - qx) / dx : dx < 0.0 ? (qx - cx) / -dx : INFINITY;
-    const double ty = dy > 0.0 ? (cy + 1 - qy) / dy : dy < 0.0 ? (qy - cy) / -dy : INFINITY;
-    t += std::max(std::min(tx, ty), 0.0) + 1e-9;
+    // Walk until a cell that is not free (the hit), or one with room to leap again.
+    double tmx = dx != 0.0 ? t + (dx > 0.0 ? cx + 1 - qx : qx - cx) * tdx : INFINITY;
+    double tmy = dy != 0.0 ? t + (dy > 0.0 ? cy + 1 - qy : qy - cy) * tdy : INFINITY;
+    bool stop = false;
+    while (true) {
+      if (tmx < tmy) {
+        t = tmx;
+        cx += sx;
+        tmx += tdx;
+      } else {
+        t = tmy;
+        cy += sy;
+        tmy += tdy;
+      }
+      if (t >= t_max || cx < 0 || cy < 0 || cx >= width_ || cy >= height_) {
+        stop = true;
+        break;
+      }
+      d = free_distance_[index(cx, cy)];
+      if (d <= 0.0f) {
+        stop = true;
+        break;
+      }
+      if (d > 2.0f) {
+        t += d - kSafety;  // leap from inside this cell: at least half a cell of progress
+        break;
+      }
+    }
+    if (stop) break;
   }
-  return std::min(t, t_max) * resolution_;
+  return std::min(std::max(t, 0.0), t_max) * resolution_;
 }
 
 geometry::Pose2 LikelihoodMap::sampleFreePose(Rng& rng) const {

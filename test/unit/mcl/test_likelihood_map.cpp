@@ -314,3 +314,39 @@ TEST(LikelihoodMap, ConstructorRejectsAnEmptyGridAndABadResolution) {
   EXPECT_NO_THROW(LikelihoodMap(OccupancyGrid(1, 1, 0.05, Pose2{}, 0)));
   EXPECT_TRUE(LikelihoodMap().empty());
 }
+
+TEST(LikelihoodMap, CastRayAlongACellBoundaryWalksWholeCells) {
+  // From a point on a grid line, yaw pi has sin(yaw) ~ 1e-16: a walk that recomputed the cell
+  // from the position stepped ~1e-9 cells per iteration and took tens of seconds per ray
+  // (found on the arena map). Obstacles here are 2 x 2 blocks on even cells and the rays run
+  // along odd grid lines, between the two rows (or columns) of one block pair, so whichever
+  // row rounding puts the ray in, it must stop at the same block: the brute-force march's.
+  OccupancyGrid g(50, 40, 0.05, Pose2{-1.25, -1.0, 0.0}, OccupancyGrid::kFree);
+  Rng rng(4);
+  for (int bx = 0; bx < 50; bx += 2) {
+    for (int by = 0; by < 40; by += 2) {
+      const bool edge = bx == 0 || by == 0 || bx == 48 || by == 38;
+      if (edge || uniform(rng, 0.0, 1.0) < 0.08) {
+        fillRect(&g, bx, by, bx + 1, by + 1, OccupancyGrid::kOccupied);
+      }
+    }
+  }
+  const LikelihoodMap m(g);
+  int tested = 0;
+  for (int cx = 3; cx < 48; cx += 2) {
+    for (int cy = 3; cy < 38; cy += 2) {
+      const double x = -1.25 + cx * 0.05, y = -1.0 + cy * 0.05;  // a corner on odd lines
+      if (!m.isFreeAt(x + 0.01, y + 0.01) || !m.isFreeAt(x - 0.01, y - 0.01) ||
+          !m.isFreeAt(x + 0.01, y - 0.01) || !m.isFreeAt(x - 0.01, y + 0.01)) {
+        continue;
+      }
+      for (double yaw : {0.0, M_PI / 2, M_PI, -M_PI / 2, -M_PI}) {
+        const double r = m.castRay(x, y, yaw, 5.0);
+        const double expected = marchRay(g, x + 1e-7, y + 1e-7, yaw, 5.0);
+        EXPECT_NEAR(r, expected, 1e-4) << "from " << x << "," << y << " yaw " << yaw;
+        ++tested;
+      }
+    }
+  }
+  EXPECT_GT(tested, 500);
+}
