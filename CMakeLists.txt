@@ -33,6 +33,7 @@ add_library(whereami_core STATIC
   src/util/yaml_file.cpp
   src/map/occupancy_grid.cpp
   src/map/map_loader.cpp
+  src/map/distance_transform.cpp
   src/sim/robot_model.cpp
   src/sim/world.cpp
   src/sim/physics.cpp
@@ -48,6 +49,13 @@ add_library(whereami_core STATIC
   src/mcl/resampling.cpp
   src/mcl/clustering.cpp
   src/mcl/mcl.cpp
+  src/ekf/kalman.cpp
+  src/ekf/pose_ekf.cpp
+  src/ekf/filter_health.cpp
+  src/ekf/scan_matcher.cpp
+  src/ekf/landmarks.cpp
+  src/ekf/ekf_localiser.cpp
+  src/ekf/ekf_params.cpp
 )
 target_include_directories(whereami_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -90,7 +98,8 @@ generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 generate_dynamic_reconfigure_options(cfg/MCL.cfg)
 catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
 
-add_library(whereami_ros STATIC src/ros/conversions.cpp src/ros/laser_scan.cpp)
+add_library(whereami_ros STATIC src/ros/conversions.cpp src/ros/laser_scan.cpp
+  src/ros/localiser_io.cpp)
 set_target_properties(whereami_ros PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(whereami_ros PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -110,6 +119,7 @@ endfunction()
 whereami_node(map_server src/nodes/map_server_node.cpp)
 whereami_node(world src/nodes/world_node.cpp)
 whereami_node(mcl src/nodes/mcl_node.cpp)
+whereami_node(ekf src/nodes/ekf_node.cpp)
 add_dependencies(mcl ${PROJECT_NAME}_gencfg)
 
 # Executables on the core alone (benchmarks, tools), which find the repository's files
@@ -127,6 +137,9 @@ find_package(benchmark QUIET)
 if(benchmark_FOUND)
   whereami_core_executable(bench_world bench/bench_world.cpp benchmark::benchmark)
   whereami_core_executable(bench_mcl bench/bench_mcl.cpp benchmark::benchmark)
+  whereami_core_executable(bench_ekf bench/bench_ekf.cpp benchmark::benchmark)
+  whereami_core_executable(bench_scan_matcher bench/bench_scan_matcher.cpp benchmark::benchmark)
+  whereami_core_executable(bench_landmarks bench/bench_landmarks.cpp benchmark::benchmark)
 endif()
 
 # Offline MCL trials against the core simulator (no ROS): measured defaults, docs/mcl.md.
@@ -171,6 +184,13 @@ if(CATKIN_ENABLE_TESTING)
     test/unit/mcl/test_resampling.cpp
     test/unit/mcl/test_clustering.cpp
     test/unit/mcl/test_mcl.cpp)
+  whereami_core_gtest(test_ekf
+    test/unit/ekf/test_kalman.cpp
+    test/unit/ekf/test_pose_ekf.cpp
+    test/unit/ekf/test_filter_health.cpp
+    test/unit/ekf/test_scan_matcher.cpp
+    test/unit/ekf/test_landmarks.cpp
+    test/unit/ekf/test_ekf_localiser.cpp)
 
   catkin_add_gtest(test_conversions test/unit/ros/test_conversions.cpp)
   target_link_libraries(test_conversions whereami_ros gtest_main)

@@ -10,6 +10,7 @@
   <arg name="x" default=""/>
   <arg name="y" default=""/>
   <arg name="yaw" default=""/>
+  <arg name="ekf_beside" default="false"/>
   <include file="$(find whereami)/launch/robot.launch.xml">
     <arg name="robot" value="alternative"/>
     <arg name="world" value="$(arg world)"/>
@@ -22,5 +23,6 @@
     <arg name="x" value="$(arg x)"/>
     <arg name="y" value="$(arg y)"/>
     <arg name="yaw" value="$(arg yaw)"/>
+    <arg name="ekf_beside" value="$(arg ekf_beside)"/>
   </include>
 </launch>

@@ -13,6 +13,8 @@
   <arg name="x" default=""/>
   <arg name="y" default=""/>
   <arg name="yaw" default=""/>
+  <!-- With localiser:=mcl, also run the EKF passively (no map->odom) for a head-to-head. -->
+  <arg name="ekf_beside" default="false"/>
 
   <param name="/use_sim_time" value="true"/>
   <param name="robot_description" textfile="$(find whereami)/urdf/$(arg robot).urdf"/>
@@ -37,12 +39,21 @@
 
   <!-- The localiser starts from the spawn pose (x, y, yaw; 0 when not given, the worlds'
        usual spawn) with amcl's default initial covariance. -->
-  <group if="$(eval localiser in ('mcl', 'ekf'))">
-    <include file="$(find whereami)/launch/$(arg localiser).launch.xml">
+  <group if="$(eval localiser == 'mcl')">
+    <include file="$(find whereami)/launch/mcl.launch.xml">
       <arg name="x" value="$(eval arg('x') if arg('x') != '' else 0.0)"/>
       <arg name="y" value="$(eval arg('y') if arg('y') != '' else 0.0)"/>
       <arg name="yaw" value="$(eval arg('yaw') if arg('yaw') != '' else 0.0)"/>
       <arg name="seed" value="$(arg seed)"/>
+    </include>
+  </group>
+  <group if="$(eval localiser == 'ekf' or (localiser == 'mcl' and ekf_beside))">
+    <include file="$(find whereami)/launch/ekf.launch.xml">
+      <arg name="x" value="$(eval arg('x') if arg('x') != '' else 0.0)"/>
+      <arg name="y" value="$(eval arg('y') if arg('y') != '' else 0.0)"/>
+      <arg name="yaw" value="$(eval arg('yaw') if arg('yaw') != '' else 0.0)"/>
+      <arg name="world" value="$(arg world)"/>
+      <arg name="publish_tf" value="$(eval localiser == 'ekf')"/>
     </include>
   </group>
   <group if="$(arg navigation)">

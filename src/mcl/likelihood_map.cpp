@@ -2,34 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
+#include "whereami/map/distance_transform.hpp"
+
 namespace whereami::mcl {
-
-namespace {
-
-// Exact Euclidean distance (in cells) from every cell to the nearest cell where `is_target`,
-// by OpenCV's precise distance transform. With no target cell at all every distance is large.
-std::vector<float> distanceTo(int width, int height, const std::vector<uint8_t>& is_target) {
-  cv::Mat src(height, width, CV_8U);
-  for (int cy = 0; cy < height; ++cy) {
-    auto* row = src.ptr<uint8_t>(cy);
-    for (int cx = 0; cx < width; ++cx) {
-      row[cx] = is_target[static_cast<std::size_t>(cy) * width + cx] ? 0 : 255;
-    }
-  }
-  cv::Mat dist;
-  cv::distanceTransform(src, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
-  std::vector<float> out(static_cast<std::size_t>(width) * height);
-  for (int cy = 0; cy < height; ++cy) {
-    const float* row = dist.ptr<float>(cy);
-    std::copy(row, row + width, out.begin() + static_cast<std::ptrdiff_t>(cy) * width);
-  }
-  return out;
-}
-
-}  // namespace
 
 LikelihoodMap::LikelihoodMap(const map::OccupancyGrid& grid) {
   if (grid.empty() || grid.width() <= 0 || grid.height() <= 0) {
@@ -57,16 +34,16 @@ LikelihoodMap::LikelihoodMap(const map::OccupancyGrid& grid) {
   // centre-to-centre distances less half a cell. An end point on a wall's face then scores the
   // same on either side of it, so the model has no pull into walls (measuring to the occupied
   // cells' centres biases the estimate by up to a cell towards what the laser sees).
-  const std::vector<float> outside = distanceTo(width_, height_, occupied);
+  const std::vector<float> outside = map::distanceTo(width_, height_, occupied);
   std::vector<uint8_t> not_occupied(n);
   for (std::size_t i = 0; i < n; ++i) not_occupied[i] = !occupied[i];
-  const std::vector<float> inside = distanceTo(width_, height_, not_occupied);
+  const std::vector<float> inside = map::distanceTo(width_, height_, not_occupied);
   obstacle_distance_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     const float cells = occupied[i] ? inside[i] : outside[i];
     obstacle_distance_[i] = static_cast<float>(std::max(0.0f, cells - 0.5f) * resolution_);
   }
-  free_distance_ = distanceTo(width_, height_, not_free);
+  free_distance_ = map::distanceTo(width_, height_, not_free);
   // Beyond the grid's edge counts as not free, so ray casts never leap past it.
   for (int cy = 0; cy < height_; ++cy) {
     for (int cx = 0; cx < width_; ++cx) {

@@ -8,7 +8,6 @@
 #include <geometry_msgs/PoseArray.h>
 #include <geometry_msgs/PoseWithCovarianceStamped.h>
 #include <message_filters/subscriber.h>
-#include <nav_msgs/GetMap.h>
 #include <nav_msgs/OccupancyGrid.h>
 #include <nav_msgs/SetMap.h>
 #include <ros/ros.h>
@@ -35,6 +34,7 @@
 #include "whereami/mcl/mcl.hpp"
 #include "whereami/ros/conversions.hpp"
 #include "whereami/ros/laser_scan.hpp"
+#include "whereami/ros/localiser_io.hpp"
 
 namespace {
 
@@ -128,13 +128,9 @@ class MclNode {
     global_srv_ = nh_.advertiseService("global_localization", &MclNode::onGlobalLocalization, this);
     nomotion_srv_ = nh_.advertiseService("request_nomotion_update", &MclNode::onNomotion, this);
     set_map_srv_ = nh_.advertiseService("set_map", &MclNode::onSetMap, this);
-    if (use_map_topic_) {
-      map_sub_ = nh_.subscribe("map", 1, &MclNode::onMap, this);
-    } else {
-      map_timer_ = nh_.createWallTimer(ros::WallDuration(0.5),
-                                       [this](const ros::WallTimerEvent&) { requestStaticMap(); });
-      requestStaticMap();
-    }
+    map_source_ = std::make_unique<conv::MapSource>(
+        nh_, "mcl", use_map_topic_, first_map_only_,
+        [this](const nav_msgs::OccupancyGrid& m) { return applyMap(m); });
     ROS_INFO("mcl: %s model, %s odometry, %zu-%zu particles, recovery alphas %.4g / %.4g, seed %lu",
              config_.laser_model_type.c_str(), config_.odom_model_type.c_str(),
              params_.filter.kld.min_particles, params_.filter.kld.max_particles,
@@ -176,27 +172,6 @@ class MclNode {
       c = config_;
     }
     (void)level;
-  }
-
-  void requestStaticMap() {
-    if (have_map_) {
-      map_timer_.stop();
-      return;
-    }
-    if (!ros::service::exists("static_map", false)) {
-      ROS_WARN_THROTTLE(10.0, "mcl: waiting for the static_map service");
-      return;
-    }
-    nav_msgs::GetMap srv;
-    if (ros::service::call("static_map", srv)) {
-      map_timer_.stop();
-      applyMap(srv.response.map);
-    }
-  }
-
-  void onMap(const nav_msgs::OccupancyGrid::ConstPtr& msg) {
-    if (first_map_only_ && have_map_) return;
-    applyMap(*msg);
   }
 
   bool applyMap(const nav_msgs::OccupancyGrid& msg) {
@@ -246,16 +221,9 @@ class MclNode {
       ROS_INFO("mcl: initial pose held until a map arrives");
       return;
     }
-    Pose2 pose = conv::fromPoseMsg(msg->pose.pose);
-    // The robot may have moved since the pose's stamp: carry it forward by the odometry.
-    try {
-      const auto moved =
-          tf_buffer_.lookupTransform(config_.base_frame_id, ros::Time(0), config_.base_frame_id,
-                                     msg->header.stamp, config_.odom_frame_id, ros::Duration(0.2));
-      pose = pose.compose(conv::fromTransformMsg(moved.transform).inverse());
-    } catch (const tf2::TransformException&) {
-      // No odometry for that stamp (e.g. a zero stamp): use the pose as given.
-    }
+    const Pose2 pose =
+        conv::carryForward(tf_buffer_, conv::fromPoseMsg(msg->pose.pose), msg->header.stamp,
+                           config_.base_frame_id, config_.odom_frame_id);
     const Eigen::Matrix3d cov = conv::fromCovarianceMsg(msg->pose.covariance);
     std::string why;
     if (!filter_->initialise(pose, cov, &why)) {
@@ -484,10 +452,10 @@ class MclNode {
 
   message_filters::Subscriber<sensor_msgs::LaserScan> scan_sub_;
   std::unique_ptr<tf2_ros::MessageFilter<sensor_msgs::LaserScan>> scan_filter_;
-  ros::Subscriber initial_pose_sub_, map_sub_;
+  ros::Subscriber initial_pose_sub_;
+  std::unique_ptr<conv::MapSource> map_source_;
   ros::Publisher pose_pub_, cloud_pub_, status_pub_;
   ros::ServiceServer global_srv_, nomotion_srv_, set_map_srv_;
-  ros::WallTimer map_timer_;
 };
 
 }  // namespace
