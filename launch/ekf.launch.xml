@@ -9,6 +9,7 @@
   <arg name="seed" default="1"/>  <!-- unused: the EKF draws no random numbers -->
   <arg name="world" default=""/>
   <arg name="publish_tf" default="true"/>
+  <arg name="use_laser" default="true"/>  <!-- false: landmarks only -->
   <node pkg="whereami" type="ekf" name="ekf" output="screen">
     <rosparam command="load" file="$(find whereami)/config/ekf.yaml"/>
     <param name="initial_pose_x" value="$(arg x)"/>
@@ -16,5 +17,6 @@
     <param name="initial_pose_a" value="$(arg yaw)"/>
     <param name="world" value="$(arg world)"/>
     <param name="publish_tf" value="$(arg publish_tf)"/>
+    <param name="use_laser" value="$(arg use_laser)"/>
   </node>
 </launch>

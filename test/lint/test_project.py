@@ -106,3 +106,10 @@ class ShippedConfigLint(unittest.TestCase):
             for n, line in enumerate(f, 1):
                 if re.match(r"^\w+:", line) and "#" not in line and not line.split(":")[0].endswith("frame_id"):
                     self.fail("config/mcl.yaml:%d: no comment (meaning, unit): %s" % (n, line.strip()))
+
+    def test_every_ekf_parameter_is_commented(self):
+        # (Names and defaults: the gtest EkfShippedConfig, against the node's own table.)
+        with open(os.path.join(ROOT, "config", "ekf.yaml")) as f:
+            for n, line in enumerate(f, 1):
+                if re.match(r"^\w+:", line) and "#" not in line:
+                    self.fail("config/ekf.yaml:%d: no comment (meaning, unit): %s" % (n, line.strip()))

@@ -41,16 +41,19 @@ def without_kidnap_cases(cls, argv):
 
 
 class MclFixture(unittest.TestCase):
-    """The robot, its ground truth, the MCL node's outputs and services; ~loop (a list of
-    [x, y] waypoints through open space, default the arena's) is the path it drives."""
+    """The robot, its ground truth, the localiser's outputs and services; ~loop (a list of
+    [x, y] waypoints through open space, default the arena's) is the path it drives. The MCL's
+    by default; a subclass names another localiser's node, pose topic and services."""
+    NODE, POSE_TOPIC = "mcl", "amcl_pose"
+    SERVICES = ("global_localization", "request_nomotion_update")
 
     @classmethod
     def setUpClass(cls):
-        rospy.init_node("test_mcl")
+        rospy.init_node("test_" + cls.NODE)
         cls.loop = [tuple(p) for p in rospy.get_param("~loop", ARENA_LOOP)]
         cls.truth = Recorder("ground_truth", Odometry)
-        cls.status = Recorder("mcl/status", LocaliserStatus)
-        cls.amcl_pose = Recorder("amcl_pose", PoseWithCovarianceStamped)
+        cls.status = Recorder(cls.NODE + "/status", LocaliserStatus)
+        cls.amcl_pose = Recorder(cls.POSE_TOPIC, PoseWithCovarianceStamped)
         cls.tf_msgs = Recorder("tf", TFMessage)
         cls.cmd = rospy.Publisher("cmd_vel", Twist, queue_size=10)
         cls.initialpose = rospy.Publisher("initialpose", PoseWithCovarianceStamped, queue_size=1,
@@ -58,7 +61,7 @@ class MclFixture(unittest.TestCase):
         cls.bad_scan = rospy.Publisher("scan", LaserScan, queue_size=10)
         cls.buffer = tf2_ros.Buffer(rospy.Duration(30.0))
         cls.listener = tf2_ros.TransformListener(cls.buffer)
-        for srv in ("world/teleport", "global_localization", "request_nomotion_update"):
+        for srv in ("world/teleport",) + cls.SERVICES:
             rospy.wait_for_service(srv, timeout=WALL_TIMEOUT)
         cls.teleport = rospy.ServiceProxy("world/teleport", Teleport)
         cls.global_localization = rospy.ServiceProxy("global_localization", Empty)
