@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """Drive a robot around a tour of waypoints and report how its odometry drifted and how
-well the localiser (map -> base_footprint on tf) followed it.
+well the localiser (map -> base_footprint on tf) followed it, and the EKF beside it
+(ekf_pose) when one runs.
 
     rosrun whereami demo_tour.py --out DIR/benchmark.csv [--speed 0.3] [--timeout 120]
 
@@ -17,7 +18,7 @@ import threading
 
 import rospy
 import tf2_ros
-from geometry_msgs.msg import Twist
+from geometry_msgs.msg import PoseWithCovarianceStamped, Twist
 from nav_msgs.msg import Odometry
 from whereami.msg import Contacts
 
@@ -38,10 +39,12 @@ class Tour:
         self.lock = threading.Lock()
         self.truth = self.odom = None
         self.rows = []
+        self.ekf = {}  # stamp -> (x, y, yaw) of ekf_pose
         self.collisions = 0
         rospy.Subscriber("ground_truth", Odometry, self.on_truth, queue_size=100)
         rospy.Subscriber("odom", Odometry, self.on_odom, queue_size=100)
         rospy.Subscriber("contacts", Contacts, self.on_contacts, queue_size=10)
+        rospy.Subscriber("ekf_pose", PoseWithCovarianceStamped, self.on_ekf, queue_size=100)
         self.cmd = rospy.Publisher("cmd_vel", Twist, queue_size=1)
 
     def on_truth(self, m):
@@ -54,6 +57,10 @@ class Tour:
     def on_odom(self, m):
         with self.lock:
             self.odom = m
+
+    def on_ekf(self, m):
+        with self.lock:
+            self.ekf[m.header.stamp.to_sec()] = pose_of(m)
 
     def on_contacts(self, m):
         self.collisions = m.collisions
@@ -106,14 +113,17 @@ def main():
     tour.cmd.publish(Twist())
     with tour.lock:
         rows = list(tour.rows)
+        ekf = dict(tour.ekf)
     with open(args.out, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["t", "truth_x", "truth_y", "truth_yaw", "odom_x", "odom_y", "odom_yaw",
-                    "est_x", "est_y", "est_yaw"])
+                    "est_x", "est_y", "est_yaw", "ekf_x", "ekf_y", "ekf_yaw"])
         for r in rows:
-            w.writerow(r + estimates.get(r[0], ("", "", "")))
+            w.writerow(r + estimates.get(r[0], ("", "", "")) + ekf.get(r[0], ("", "", "")))
     errors = [math.hypot(e[0] - r[1], e[1] - r[2]) for r in rows
               for e in [estimates.get(r[0])] if e is not None]
+    ekf_errors = [math.hypot(e[0] - r[1], e[1] - r[2]) for r in rows
+                  for e in [ekf.get(r[0])] if e is not None]
     t0, tl = rows[0], rows[-1]
     length = sum(math.hypot(b[1] - a[1], b[2] - a[2]) for a, b in zip(rows, rows[1:]))
 
@@ -128,6 +138,9 @@ def main():
     localised = ("localiser error RMSE %.3f m, final %.3f m" %
                  (math.sqrt(sum(e * e for e in errors) / len(errors)), errors[-1])
                  if errors else "no localiser on tf")
+    if ekf_errors:
+        localised += ", EKF beside it RMSE %.3f m" % math.sqrt(
+            sum(e * e for e in ekf_errors) / len(ekf_errors))
     print("demo_tour: %-11s tour of %.1f m in %.1f s sim: odometry drift %.3f m, %s, "
           "%d collision(s); wrote %s" % (name, length, tl[0] - t0[0], math.hypot(tx - ox, ty - oy),
                                          localised, tour.collisions, args.out))
