@@ -15,5 +15,5 @@ float64 w_slow            # mcl: long-term average likelihood per beam (augmente
 float64 w_fast            # mcl: short-term average likelihood per beam
 float64 nis               # ekf: normalised innovation squared of the last update
 uint32 updates            # filter updates since start
-uint32 skipped_scans      # scans dropped as unusable (no tf, no valid beam, ...) since start
+uint32 skipped_scans      # scans dropped as unusable (no tf, no valid beam, ...; ekf: or not registered) since start
 float64 update_time       # [s] wall time the last filter update took

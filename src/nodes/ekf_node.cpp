@@ -304,6 +304,7 @@ class EkfNode {
       update_time_ = (ros::WallTime::now() - t0).toSec();
       ++updates_;
       if (!u.match.converged) {
+        ++skipped_scans_;  // counted, never applied
         ROS_WARN_THROTTLE(10.0, "ekf: scan registration failed (%s: %s); update skipped",
                           ekf::toString(u.match.status), u.match.reason.c_str());
       }
