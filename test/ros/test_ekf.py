@@ -28,30 +28,6 @@ NEAR = 0.25
 class EkfFixture(MclFixture):
     NODE, POSE_TOPIC, SERVICES = "ekf", "ekf_pose", ()
 
-    def start_at_truth(self):
-        n = self.status.count()
-        self.set_pose(pose_of(self.truth.latest()))
-        self.status.wait_for(lambda m: len(m) > n + 2, "the status after the initial pose")
-
-    def track(self, seconds):
-        """Drive the loop from the true pose; position/yaw RMSE and worst error, samples."""
-        self.start_at_truth()
-        sq = {"p": 0.0, "a": 0.0, "n": 0, "worst": 0.0}
-
-        def check(now):
-            e = self.error_now()
-            if e is None:
-                return
-            sq["p"] += e[0] ** 2
-            sq["a"] += e[1] ** 2
-            sq["n"] += 1
-            sq["worst"] = max(sq["worst"], e[0])
-
-        self.driver.nearest_start()
-        self.driver.drive(seconds, check)
-        self.assertGreater(sq["n"], 1000)
-        return (math.sqrt(sq["p"] / sq["n"]), math.sqrt(sq["a"] / sq["n"]), sq["worst"])
-
     def assert_no_nan_published(self):
         for m in self.amcl_pose.msgs:
             p = m.pose.pose.position

@@ -111,6 +111,34 @@ class MclFixture(unittest.TestCase):
             self.driver.drive(1.0, check)
         return state["done"]
 
+    def start_at_truth(self):
+        """Give the localiser the true pose; return once its status reports being there."""
+        n = self.status.count()
+        x, y, _ = pose_of(self.truth.latest())
+        self.set_pose((x, y, pose_of(self.truth.latest())[2]))
+        self.status.wait_for(lambda m: len(m) > n and math.hypot(m[-1].pose.x - x,
+                                                                 m[-1].pose.y - y) < 0.05,
+                             "the status after the initial pose")
+
+    def track(self, seconds):
+        """Drive the loop from the true pose; position/yaw RMSE and worst error, samples."""
+        self.start_at_truth()
+        sq = {"p": 0.0, "a": 0.0, "n": 0, "worst": 0.0}
+
+        def check(now):
+            e = self.error_now()
+            if e is None:
+                return
+            sq["p"] += e[0] ** 2
+            sq["a"] += e[1] ** 2
+            sq["n"] += 1
+            sq["worst"] = max(sq["worst"], e[0])
+
+        self.driver.nearest_start()
+        self.driver.drive(seconds, check)
+        self.assertGreater(sq["n"], 1000)
+        return (math.sqrt(sq["p"] / sq["n"]), math.sqrt(sq["a"] / sq["n"]), sq["worst"])
+
     def set_pose(self, pose, var=(0.0004, 0.0004, 0.0004)):
         m = PoseWithCovarianceStamped()
         m.header.frame_id = "map"
@@ -172,25 +200,8 @@ class MclTest(MclFixture):
         self.assertEqual(s.localiser, "mcl")
 
     def test_2_tracking_rmse_over_60_s(self):
-        truth = pose_of(self.truth.latest())
-        n = self.set_pose(truth)
-        self.status.wait_for(lambda m: len(m) > n, "the status after the initial pose")
-        sq = {"p": 0.0, "a": 0.0, "n": 0, "worst": 0.0}
-
-        def check(now):
-            e = self.error_now()
-            if e is None:
-                return
-            sq["p"] += e[0] ** 2
-            sq["a"] += e[1] ** 2
-            sq["n"] += 1
-            sq["worst"] = max(sq["worst"], e[0])
-
-        self.driver.nearest_start()
-        self.driver.drive(60.0, check)
-        self.assertGreater(sq["n"], 1000)
-        rmse, rmse_yaw = math.sqrt(sq["p"] / sq["n"]), math.sqrt(sq["a"] / sq["n"])
-        rospy.loginfo("tracking: rmse %.3f m %.3f rad, worst %.3f m", rmse, rmse_yaw, sq["worst"])
+        rmse, rmse_yaw, worst = self.track(60.0)
+        rospy.loginfo("tracking: rmse %.3f m %.3f rad, worst %.3f m", rmse, rmse_yaw, worst)
         self.assertLessEqual(rmse, 0.05, "position RMSE %.3f m" % rmse)
         self.assertLessEqual(rmse_yaw, 0.03, "yaw RMSE %.3f rad" % rmse_yaw)
 
