@@ -63,12 +63,16 @@ bool EkfLocaliser::initialise(const Pose2& base_in_map, const Eigen::Matrix3d& c
   }
   health_.reset();
   have_laser_time_ = false;
+  // The pose is where the robot is now: the next odometry pose is the new reference, or the
+  // motion since the last one would be applied on top of it.
+  have_odom_ = false;
   return true;
 }
 
 void EkfLocaliser::resetOdometry() {
   have_odom_ = false;
   have_laser_time_ = false;
+  clock_ = -std::numeric_limits<double>::infinity();
   health_.reset();
 }
 
@@ -84,7 +88,8 @@ bool EkfLocaliser::predict(const Pose2& base_in_odom, double time) {
     return true;
   }
   // A slightly older input moves the mean back along the odometry exactly; its negative
-  // interval adds no process noise (and takes none back).
+  // interval adds no time-based noise, but the odometry noise of the step back and forth is
+  // counted twice (conservative).
   const double dt = std::max(0.0, time - last_time_);
   if (!ekf_.predict(last_odom_, base_in_odom, dt)) return false;
   last_odom_ = base_in_odom;
@@ -98,7 +103,15 @@ void EkfLocaliser::record(double time, const UpdateResult& r, std::size_t* accep
   if (r.status == UpdateStatus::kGated) ++*gated;
   if (r.status == UpdateStatus::kFailed) ++*failed;
   if (r.status != UpdateStatus::kFailed) last_nis_ = r.nis;
-  health_.report(time, r);
+  // The monitor's clock only runs forward: a scan or image stamped a little behind the
+  // odometry is not a jump back in time (those come through resetOdometry).
+  clock_ = std::max(clock_, time);
+  health_.report(clock_, r);
+}
+
+HealthState EkfLocaliser::tick(double time) {
+  clock_ = std::max(clock_, time);
+  return health_.tick(clock_);
 }
 
 LaserUpdate EkfLocaliser::updateLaser(const Pose2& base_in_odom, double time,
@@ -139,9 +152,12 @@ std::optional<double> rangeToAxis(const LandmarkDetection& detection, const Land
   if (!laser.ranges || laser.ranges->empty() || laser.angle_increment == 0.0) return std::nullopt;
   const double from_width = distanceFromWidth(lm.radius, detection.angular_width);
   if (!std::isfinite(from_width) || from_width <= 0.0) return std::nullopt;
-  const double ray = camera_in_base.yaw + detection.bearing;
-  const double px = camera_in_base.x + from_width * std::cos(ray);
-  const double py = camera_in_base.y + from_width * std::sin(ray);
+  // Everything below in the base frame at the scan's time: the robot may have moved between
+  // the scan and the image.
+  const Pose2 camera = laser.image_base_in_scan_base.compose(camera_in_base);
+  const double ray = camera.yaw + detection.bearing;
+  const double px = camera.x + from_width * std::cos(ray);
+  const double py = camera.y + from_width * std::sin(ray);
   const Pose2& l = laser.laser_in_base;
   const double bearing_in_laser = normalizeAngle(std::atan2(py - l.y, px - l.x) - l.yaw);
   // Stay inside the post's silhouette as the laser sees it: a quarter of its angular width.
@@ -161,7 +177,7 @@ std::optional<double> rangeToAxis(const LandmarkDetection& detection, const Land
   const double ray_l = l.yaw + bearing_in_laser;
   const double ax = l.x + (*surface + lm.radius) * std::cos(ray_l);
   const double ay = l.y + (*surface + lm.radius) * std::sin(ray_l);
-  const double range = std::hypot(ax - camera_in_base.x, ay - camera_in_base.y);
+  const double range = std::hypot(ax - camera.x, ay - camera.y);
   if (range > tolerance * from_width || range * tolerance < from_width) return std::nullopt;
   return range;
 }

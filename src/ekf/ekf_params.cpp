@@ -22,6 +22,10 @@ void validate(const EkfNodeParams& p) {
       throw std::invalid_argument("initial_pose_* and laser_*_range must be finite");
     }
   }
+  if (p.laser_min_range > 0.0 && p.laser_max_range > 0.0 &&
+      !(p.laser_min_range < p.laser_max_range)) {
+    throw std::invalid_argument("laser_min_range must be below laser_max_range");
+  }
   if (!(p.initial_cov_xx > 0.0 && p.initial_cov_yy > 0.0 && p.initial_cov_aa > 0.0)) {
     throw std::invalid_argument("initial_cov_xx, initial_cov_yy and initial_cov_aa must be > 0");
   }

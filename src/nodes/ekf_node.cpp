@@ -197,7 +197,8 @@ class EkfNode {
   }
 
   // --- inputs ------------------------------------------------------------------------------
-  /// Time jumped back (a world reset): forget odometry, tf and the monitor's history.
+  /// Time jumped back (a world reset), seen on the odometry stream: forget the odometry
+  /// reference, tf and the monitor's history.
   void checkTime(const ros::Time& stamp) {
     if (!last_stamp_.isZero() && stamp + ros::Duration(1.0) < last_stamp_) {
       ROS_WARN("ekf: time jumped back (%.3f s -> %.3f s); odometry reference and tf cache reset",
@@ -208,8 +209,18 @@ class EkfNode {
       have_transform_ = false;
       last_stamp_ = stamp;
       last_odom_stamp_ = last_tf_stamp_ = ros::Time();
+      last_scan_.reset();
     }
     if (stamp > last_stamp_) last_stamp_ = stamp;
+  }
+
+  /// A scan or image more than a second behind the odometry is dropped (not a time jump: a
+  /// late sensor must not reset the filter).
+  bool stale(const ros::Time& stamp, const char* what) {
+    if (last_stamp_.isZero() || (last_stamp_ - stamp).toSec() <= 1.0) return false;
+    ROS_WARN_THROTTLE(10.0, "ekf: %s %.2f s behind the odometry dropped", what,
+                      (last_stamp_ - stamp).toSec());
+    return true;
   }
 
   bool baseInOdom(const ros::Time& stamp, Pose2* pose, const char* what) {
@@ -234,8 +245,7 @@ class EkfNode {
       return true;
     }
     try {
-      *t = tf_buffer_.lookupTransform(params_.base_frame_id, frame, stamp, ros::Duration(0.1))
-               .transform;
+      *t = tf_buffer_.lookupTransform(params_.base_frame_id, frame, stamp).transform;
     } catch (const tf2::TransformException& e) {
       ROS_WARN_THROTTLE(5.0, "ekf: no transform %s <- %s: %s; input skipped",
                         params_.base_frame_id.c_str(), frame.c_str(), e.what());
@@ -248,7 +258,18 @@ class EkfNode {
   void onOdom(const nav_msgs::Odometry::ConstPtr& msg) {
     checkTime(msg->header.stamp);
     if (!localiser_->initialised()) return;
-    const Pose2 base_in_odom = conv::fromPoseMsg(msg->pose.pose);
+    // Predict with the same odometry the scans and images are placed by: the message's pose
+    // when it is odom_frame_id <- base_frame_id, else tf's at its stamp.
+    Pose2 base_in_odom;
+    if (msg->header.frame_id == params_.odom_frame_id &&
+        msg->child_frame_id == params_.base_frame_id) {
+      base_in_odom = conv::fromPoseMsg(msg->pose.pose);
+    } else {
+      ROS_WARN_ONCE("ekf: odom is %s <- %s, not %s <- %s; predicting from tf instead",
+                    msg->header.frame_id.c_str(), msg->child_frame_id.c_str(),
+                    params_.odom_frame_id.c_str(), params_.base_frame_id.c_str());
+      if (!baseInOdom(msg->header.stamp, &base_in_odom, "odometry message")) return;
+    }
     if (!finite(base_in_odom)) {
       ROS_WARN_THROTTLE(10.0, "ekf: odometry with a non-finite pose ignored");
       return;
@@ -260,7 +281,7 @@ class EkfNode {
 
   void onScan(const sensor_msgs::LaserScan::ConstPtr& scan) {
     const ros::Time stamp = scan->header.stamp;
-    checkTime(stamp);
+    if (stale(stamp, "scan")) return;
     const std::string bad = conv::checkScan(*scan);
     if (!bad.empty()) {
       ++skipped_scans_;
@@ -290,8 +311,15 @@ class EkfNode {
     laser.range_min = limits.range_min;
     laser.range_max = limits.range_max;
     laser.laser_in_base = Pose2{mount.x, mount.y, mount.yaw};
+    if (!(laser.range_min < laser.range_max)) {
+      ++skipped_scans_;
+      ROS_WARN_THROTTLE(10.0, "ekf: no range is usable (min %.2f m >= max %.2f m); scan skipped",
+                        laser.range_min, laser.range_max);
+      return;
+    }
     last_scan_ = scan;
     last_laser_ = laser;
+    last_scan_base_in_odom_ = base_in_odom;
     std::size_t dropped = 0;
     const auto points =
         ekf::scanToPoints(scan->ranges, laser.angle_min, laser.angle_increment, laser.range_min,
@@ -322,7 +350,7 @@ class EkfNode {
 
   void onImage(const sensor_msgs::Image::ConstPtr& img) {
     const ros::Time stamp = img->header.stamp;
-    checkTime(stamp);
+    if (stale(stamp, "image")) return;
     if (!params_.localiser.use_landmarks || !localiser_->initialised()) return;
     if (localiser_->landmarks().empty()) {
       ROS_WARN_ONCE("ekf: images arrive but no landmarks are known (set ~world); ignored");
@@ -353,6 +381,14 @@ class EkfNode {
                       mount_tf.rotation.w);
     q.normalize();
     const tf2::Vector3 z_axis = tf2::Matrix3x3(q).getColumn(2);
+    if (std::fabs(z_axis.z()) > std::sin(2.0 * M_PI / 180.0)) {
+      ++skipped_images_;
+      ROS_WARN_THROTTLE(10.0,
+                        "ekf: the image's frame '%s' does not look level along its z axis (an "
+                        "optical frame, z forward, is expected); image skipped",
+                        img->header.frame_id.c_str());
+      return;
+    }
     const Pose2 camera_in_base{mount_tf.translation.x, mount_tf.translation.y,
                                std::atan2(z_axis.y(), z_axis.x())};
     std::vector<ekf::LandmarkDetection> detections;
@@ -369,6 +405,8 @@ class EkfNode {
     // The laser's range along each landmark's bearing, from a scan close enough in time.
     if (last_scan_ && std::fabs((last_scan_->header.stamp - stamp).toSec()) < 0.15) {
       laser = last_laser_;
+      // The robot moved between the scan and the image: place the camera where it was then.
+      laser->image_base_in_scan_base = last_scan_base_in_odom_.inverse().compose(base_in_odom);
     }
     const auto updates =
         localiser_->updateLandmarks(base_in_odom, stamp.toSec(), detections, camera_in_base, laser);
@@ -396,9 +434,9 @@ class EkfNode {
     // map->odom goes out with the odometry (the inputs' stamps interleave, and tf refuses a
     // second transform at a stamp it already has); from the measurements only while no
     // odometry message comes (a robot publishing odom on tf alone).
-    const bool odom_flowing = !last_odom_stamp_.isZero() &&
-                              (stamp - last_odom_stamp_).toSec() < 0.5 &&
-                              stamp >= last_odom_stamp_ - ros::Duration(0.5);
+    // (In seconds: ros::Time arithmetic below zero throws.)
+    const bool odom_flowing =
+        !last_odom_stamp_.isZero() && std::fabs((stamp - last_odom_stamp_).toSec()) < 0.5;
     if (from_odom) last_odom_stamp_ = stamp;
     const ros::Time tf_stamp = stamp + ros::Duration(params_.transform_tolerance);
     if (params_.publish_tf && (from_odom || !odom_flowing) && tf_stamp > last_tf_stamp_) {
@@ -445,6 +483,7 @@ class EkfNode {
   std::map<std::string, geometry_msgs::Transform> mounts_;
   sensor_msgs::LaserScan::ConstPtr last_scan_;
   ekf::LaserRanges last_laser_;
+  Pose2 last_scan_base_in_odom_;
   std::vector<uint8_t> rgb_;
   Pose2 odom_in_map_;
   bool have_transform_ = false;

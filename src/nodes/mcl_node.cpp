@@ -201,6 +201,7 @@ class MclNode {
                   initial_pose_.x, initial_pose_.y, initial_pose_.yaw, why.c_str());
         filter_->globalLocalisation();
       }
+      filter_->resetOdometry();
     }
     have_transform_ = false;
     publishCloud(ros::Time::now());
@@ -231,6 +232,9 @@ class MclNode {
                 why.c_str());
       return;
     }
+    // The pose is where the robot is now (carried forward): the next odometry pose is the
+    // reference, or the motion since the last update would be applied on top (as amcl).
+    filter_->resetOdometry();
     ROS_INFO("mcl: initialised at (%.2f, %.2f, %.2f)", pose.x, pose.y, pose.yaw);
     have_transform_ = false;
     publishCloud(ros::Time::now());

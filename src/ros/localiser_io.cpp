@@ -36,8 +36,8 @@ void MapSource::request() {
   }
   nav_msgs::GetMap srv;
   if (ros::service::call("static_map", srv)) {
-    timer_.stop();
     offer(srv.response.map);
+    if (have_map_) timer_.stop();  // a rejected map: ask again
   }
 }
 

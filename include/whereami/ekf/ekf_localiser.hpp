@@ -11,6 +11,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -59,6 +60,9 @@ struct LaserRanges {
   double range_min = 0.0;        ///< m
   double range_max = 0.0;        ///< m
   geometry::Pose2 laser_in_base;
+  /// The base at the image's time in the base frame at the scan's time (odometry between
+  /// them); identity when both were taken at once.
+  geometry::Pose2 image_base_in_scan_base;
 };
 
 struct LaserUpdate {
@@ -89,8 +93,9 @@ class EkfLocaliser {
   void setLandmarks(std::vector<Landmark> landmarks) { landmarks_ = std::move(landmarks); }
   const std::vector<Landmark>& landmarks() const { return landmarks_; }
 
-  /// Start at `base_in_map` with `covariance`; false (with the reason) and unchanged when
-  /// either is not usable (not finite, not symmetric positive definite).
+  /// Start at `base_in_map` with `covariance` (where the robot is now: the next odometry pose
+  /// becomes the reference); false (with the reason) and unchanged when either is not usable
+  /// (not finite, not symmetric positive definite).
   bool initialise(const geometry::Pose2& base_in_map, const Eigen::Matrix3d& covariance,
                   std::string* why = nullptr);
   bool initialised() const { return ekf_.initialised(); }
@@ -115,7 +120,7 @@ class EkfLocaliser {
                                               const std::optional<LaserRanges>& laser);
 
   /// Advance the monitor's clock when no measurement came (rule (c) of filter_health.hpp).
-  HealthState tick(double time) { return health_.tick(time); }
+  HealthState tick(double time);
 
   geometry::Pose2 pose() const { return ekf_.pose(); }
   Eigen::Matrix3d covariance() const { return ekf_.covariance(); }
@@ -146,6 +151,7 @@ class EkfLocaliser {
   bool have_laser_time_ = false;
   double last_laser_time_ = 0.0;
   double last_nis_;
+  double clock_ = -std::numeric_limits<double>::infinity();  ///< the monitor's, monotonic
   Counters counters_;
 };
 

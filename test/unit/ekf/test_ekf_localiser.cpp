@@ -348,3 +348,74 @@ TEST(EkfShippedConfig, TheTableHasNoDuplicateNames) {
   for (const auto& ref : ekf::paramTable(&p))
     EXPECT_TRUE(names.insert(ref.name).second) << ref.name;
 }
+
+TEST(EkfLocaliser, ALandmarkRangeFromAnEarlierScanIsTakenWhereTheRobotWasThen) {
+  // The scan was taken at x = 0, the image 0.3 m further on: the post at (3, 0) is 2.5 m from
+  // the camera (0.2 m ahead of the base) at the image's time.
+  Arena a;  // only for its map; the post stands in open space here
+  ekf::EkfLocaliser loc(defaults());
+  loc.setMap(a.grid);
+  ekf::Landmark post;
+  post.name = "post";
+  post.x = 3.0;
+  post.y = 0.0;
+  post.radius = 0.12;
+  post.height = 1.0;
+  loc.setLandmarks({post});
+  ASSERT_TRUE(loc.initialise({0.3, 0.0, 0.0}, smallCov()));
+  std::vector<float> ranges(360, INFINITY);
+  for (int i = 0; i < 360; ++i) {  // a laser at the base origin, beams hitting the post only
+    const double ang = -M_PI + 2.0 * M_PI * i / 360;
+    const double t = 3.0 * std::cos(ang), off2 = 9.0 - t * t;
+    if (t > 0 && off2 < post.radius * post.radius) {
+      ranges[i] = static_cast<float>(t - std::sqrt(post.radius * post.radius - off2));
+    }
+  }
+  ekf::LaserRanges laser;
+  laser.ranges = &ranges;
+  laser.angle_min = -M_PI;
+  laser.angle_increment = 2.0 * M_PI / 360;
+  laser.range_min = 0.05;
+  laser.range_max = 12.0;
+  laser.image_base_in_scan_base = Pose2{0.3, 0.0, 0.0};
+  ekf::LandmarkDetection d;
+  d.landmark = 0;
+  d.bearing = 0.0;
+  d.bearing_stddev = 0.0035;
+  d.angular_width = 2.0 * std::asin(post.radius / 2.5);
+  loc.predict({0.0, 0.0, 0.0}, 0.0);
+  const auto u = loc.updateLandmarks({0.0, 0.0, 0.0}, 0.1, {d}, {0.2, 0.0, 0.0}, laser);
+  ASSERT_EQ(u.size(), 1u);
+  ASSERT_TRUE(u[0].ranged);
+  EXPECT_NEAR(u[0].range, 2.5, 0.02);
+  // Taken as if the scan were the image's: 0.3 m too long.
+  laser.image_base_in_scan_base = Pose2{};
+  const auto wrong = loc.updateLandmarks({0.0, 0.0, 0.0}, 0.2, {d}, {0.2, 0.0, 0.0}, laser);
+  ASSERT_EQ(wrong.size(), 1u);
+  EXPECT_GT(std::fabs(wrong[0].range - 2.5), 0.2);
+}
+
+TEST(EkfLocaliser, MeasurementsStampedBehindTheOdometryDoNotClearLost) {
+  // Scans and images lag the odometry that ticks the monitor; a lagging gated update must not
+  // read as a jump back in time (which resets the monitor to tracking).
+  Arena a;
+  ekf::EkfLocaliser loc(defaults());
+  loc.setMap(a.grid);
+  Pose2 truth{-1.2, -0.7, 0.0};
+  ASSERT_TRUE(loc.initialise(truth, smallCov()));
+  loc.predict({0.0, 0.0, 0.0}, 0.0);
+  const Pose2 elsewhere{3.5, 2.0, 2.0};  // the robot is not where the filter thinks
+  double t = 0.0;
+  for (int k = 1; k <= 100 && loc.tracking(); ++k) {
+    t = 0.1 * k;
+    loc.tick(t + 0.05);  // the odometry is ahead of the scan
+    loc.updateLaser({0.0, 0.0, 0.0}, t, a.points(a.scanAt(elsewhere)), {0.1, 0.0});
+  }
+  ASSERT_FALSE(loc.tracking()) << "never lost";
+  for (int k = 1; k <= 20; ++k) {
+    loc.tick(t + 0.1 * k + 0.05);
+    loc.updateLaser({0.0, 0.0, 0.0}, t + 0.1 * k, a.points(a.scanAt(elsewhere)), {0.1, 0.0});
+    EXPECT_FALSE(loc.tracking()) << "cleared by a late scan, step " << k;
+  }
+  EXPECT_EQ(loc.health().timeJumps(), 0u);
+}
