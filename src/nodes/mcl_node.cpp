@@ -289,13 +289,19 @@ class MclNode {
 
   void onScan(const sensor_msgs::LaserScan::ConstPtr& scan) {
     const ros::Time stamp = scan->header.stamp;
-    if (!last_scan_stamp_.isZero() && stamp < last_scan_stamp_) {
+    if (!last_scan_stamp_.isZero() && stamp + ros::Duration(1.0) < last_scan_stamp_) {
       ROS_WARN("mcl: time jumped back (%.3f s -> %.3f s); odometry reference and tf cache reset",
                last_scan_stamp_.toSec(), stamp.toSec());
       tf_buffer_.clear();
       mounts_.clear();
       filter_->resetOdometry();
       have_transform_ = false;
+    } else if (!last_scan_stamp_.isZero() && stamp < last_scan_stamp_) {
+      // A scan the tf filter released late, behind one already used (it happens at start-up,
+      // when tf comes after the scans): not a time jump, just too old to use.
+      ROS_DEBUG_THROTTLE(10.0, "mcl: scan %.3f s behind the last one skipped",
+                         (last_scan_stamp_ - stamp).toSec());
+      return;
     }
     last_scan_stamp_ = stamp;
     const std::string bad = conv::checkScan(*scan);

@@ -129,8 +129,14 @@ class EkfLandmarksTest(EkfFixture):
 
 class EkfBesideTest(EkfFixture):
     def test_1_one_publisher_of_map_to_odom(self):
-        n = self.tf_msgs.count()
-        self.tf_msgs.wait_for(lambda m: len(m) > n + 50, "tf messages")
+        # From the first map -> odom on (the MCL publishes once it has updated), over the next
+        # hundred tf messages.
+        def has_map_to_odom(m):
+            return any(t.child_frame_id == "odom" for t in m.transforms)
+        self.tf_msgs.wait_for(lambda m: any(has_map_to_odom(x) for x in m),
+                              "a map -> odom transform")
+        n = next(i for i, x in enumerate(self.tf_msgs.msgs) if has_map_to_odom(x))
+        self.tf_msgs.wait_for(lambda m: len(m) > n + 100, "tf messages")
         publishers = set()
         for m in self.tf_msgs.msgs[n:]:
             for t in m.transforms:
