@@ -161,7 +161,8 @@ UpdateResult Mcl::update(const Pose2& odom_pose, const PlanarScan& scan, bool fo
   result.updated = true;
 
   bool log_domain = false;
-  sensor_.evaluate(scan, particles_, estimate_.converged, &likelihood_, &log_domain, &agreement_);
+  sensor_.evaluate(scan, particles_, estimate_.converged, &likelihood_, &log_domain, &agreement_,
+                   &unskipped_);
   const std::size_t n = particles_.size();
   // The recovery statistic: the belief's expected per-beam agreement (mean pz) with the scan,
   // bounded and independent of the particle count and of how many beams came back. Particles
@@ -181,9 +182,7 @@ UpdateResult Mcl::update(const Pose2& odom_pose, const PlanarScan& scan, bool fo
   // really fits would never outweigh it.
   log_evidence_ = NAN;
   if (sensor_.lastSkippedBeams() > 0) {
-    bool all_log = false;
-    sensor_.evaluate(scan, particles_, false, &unskipped_, &all_log);
-    log_evidence_ = logEvidence(particles_.weight, unskipped_, all_log);
+    log_evidence_ = logEvidence(particles_.weight, unskipped_, log_domain);
   }
   if (log_domain) {
     const double lmax = *std::max_element(likelihood_.begin(), likelihood_.end());

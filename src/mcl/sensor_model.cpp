@@ -152,7 +152,7 @@ void SensorModel::refreshTables(double range_max) const {
 
 void SensorModel::evaluate(const PlanarScan& scan, const ParticleSet& particles, bool converged,
                            std::vector<double>* likelihood, bool* log_domain,
-                           std::vector<double>* mean_pz) const {
+                           std::vector<double>* mean_pz, std::vector<double>* all_beams) const {
   likelihood->assign(particles.size(),
                      params_.type == LaserModelType::kLikelihoodFieldProb ? 0.0 : 1.0);
   std::vector<double> unused;
@@ -160,18 +160,23 @@ void SensorModel::evaluate(const PlanarScan& scan, const ParticleSet& particles,
   mean_pz->assign(particles.size(), 0.0);
   *log_domain = params_.type == LaserModelType::kLikelihoodFieldProb;
   last_skipped_ = 0;
-  if (!map_ || particles.empty() || scan.range.empty()) return;
+  if (all_beams) all_beams->clear();
+  if (!map_ || particles.empty() || scan.range.empty()) {
+    if (all_beams) *all_beams = *likelihood;
+    return;
+  }
   switch (params_.type) {
     case LaserModelType::kLikelihoodField:
       evaluateField(scan, particles, likelihood, mean_pz);
       break;
     case LaserModelType::kLikelihoodFieldProb:
-      evaluateFieldProb(scan, particles, converged, likelihood, mean_pz);
+      evaluateFieldProb(scan, particles, converged, all_beams, likelihood, mean_pz);
       break;
     case LaserModelType::kBeam:
       evaluateBeam(scan, particles, likelihood, mean_pz);
       break;
   }
+  if (all_beams && all_beams->empty()) *all_beams = *likelihood;  // nothing was skipped
 }
 
 namespace {
@@ -243,7 +248,8 @@ void SensorModel::evaluateField(const PlanarScan& scan, const ParticleSet& set,
 }
 
 void SensorModel::evaluateFieldProb(const PlanarScan& scan, const ParticleSet& set, bool converged,
-                                    std::vector<double>* out, std::vector<double>* mean_pz) const {
+                                    std::vector<double>* all_beams, std::vector<double>* out,
+                                    std::vector<double>* mean_pz) const {
   refreshTables(scan.range_max);
   EndPointCells ends(*map_, scan);
   const std::size_t beams = ends.beams(), n = set.size();
@@ -296,14 +302,17 @@ void SensorModel::evaluateFieldProb(const PlanarScan& scan, const ParticleSet& s
     skipped = 0;
   }
   last_skipped_ = skipped;
-  const double k = scale(beams - skipped);
+  const double k = scale(beams - skipped), k_all = scale(beams);
+  if (all_beams && skipped > 0) all_beams->resize(n);
   for (std::size_t i = 0; i < n; ++i) {
-    double log_p = 0.0;
+    double log_p = 0.0, log_all = 0.0;
     const float* row = &scratch_[i * beams];
     for (std::size_t j = 0; j < beams; ++j) {
       if (use[j]) log_p += row[j];
+      log_all += row[j];
     }
     (*out)[i] = log_p * k;
+    if (all_beams && skipped > 0) (*all_beams)[i] = log_all * k_all;
   }
 }
 

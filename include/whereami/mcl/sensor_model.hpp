@@ -100,9 +100,12 @@ class SensorModel {
   /// `mean_pz` (optional) receives each particle's arithmetic mean of the per-beam pz over
   /// the beams used: a bounded, outlier-tolerant agreement score in (0, 1] that the filter's
   /// recovery statistic averages (a few occluded beams lower it a little; a wrong pose, a lot).
+  /// `all_beams` (optional) receives the likelihood on every beam, as without skipping (in
+  /// the same domain as `likelihood`; equal to it when no beam was skipped).
   void evaluate(const PlanarScan& scan, const ParticleSet& particles, bool converged,
                 std::vector<double>* likelihood, bool* log_domain,
-                std::vector<double>* mean_pz = nullptr) const;
+                std::vector<double>* mean_pz = nullptr,
+                std::vector<double>* all_beams = nullptr) const;
 
   /// Beams left out by the last beam-skipping evaluation (likelihood_field_prob).
   std::size_t lastSkippedBeams() const { return last_skipped_; }
@@ -117,7 +120,8 @@ class SensorModel {
   void evaluateField(const PlanarScan& scan, const ParticleSet& particles, std::vector<double>* out,
                      std::vector<double>* mean_pz) const;
   void evaluateFieldProb(const PlanarScan& scan, const ParticleSet& particles, bool converged,
-                         std::vector<double>* out, std::vector<double>* mean_pz) const;
+                         std::vector<double>* all_beams, std::vector<double>* out,
+                         std::vector<double>* mean_pz) const;
   /// Per-cell tables of the likelihood-field terms (pz^3 and log pz), rebuilt when the map,
   /// the parameters or the scan's range_max change.
   void refreshTables(double range_max) const;

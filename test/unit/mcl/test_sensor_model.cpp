@@ -295,6 +295,26 @@ TEST(BeamSkipping, ABeamMostParticlesDoNotExplainIsDropped) {
   for (int i = 8; i < 10; ++i) EXPECT_NEAR(w[i], f.logPz(wallDistance(110)), 1e-5);
 }
 
+TEST(BeamSkipping, TheAllBeamLikelihoodIsTheUnskippedOne) {
+  // The filter compares the belief with recovery guesses on every beam: the same evaluation
+  // reports that too, equal to evaluating without skipping.
+  SkipFixture f;
+  const SensorModel model(f.params, &f.map);
+  std::vector<double> skipped_w, all, unskipped_w;
+  bool log_domain = false;
+  model.evaluate(f.scan, f.set, true, &skipped_w, &log_domain, nullptr, &all);
+  ASSERT_EQ(model.lastSkippedBeams(), 1u);
+  model.evaluate(f.scan, f.set, false, &unskipped_w, &log_domain);
+  ASSERT_EQ(all.size(), unskipped_w.size());
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    EXPECT_NEAR(all[i], unskipped_w[i], 1e-9) << i;
+    EXPECT_NE(all[i], skipped_w[i]) << i;  // the skip did change the weights
+  }
+  // Nothing skipped: the all-beam likelihood is the likelihood.
+  model.evaluate(f.scan, f.set, false, &unskipped_w, &log_domain, nullptr, &all);
+  EXPECT_EQ(all, unskipped_w);
+}
+
 TEST(BeamSkipping, AllBeamsAreKeptWhenTooManyWouldBeSkipped) {
   SkipFixture f;
   // 1 of 2 beams skipped is 50 %, more than an error threshold of 40 %: keep them all.
