@@ -50,12 +50,7 @@ void readParams(const ros::NodeHandle& pnh, ekf::EkfNodeParams* p) {
     if (!pnh.hasParam(ref.name)) continue;
     bool ok = true;
     if (auto* d = std::get_if<double*>(&ref.field)) {
-      ok = pnh.getParam(ref.name, **d);
-      if (!ok) {
-        int i = 0;  // an integer written where a real is expected is fine
-        ok = pnh.getParam(ref.name, i);
-        **d = i;
-      }
+      ok = pnh.getParam(ref.name, **d);  // (an integer is read as a real too)
     } else if (auto* i = std::get_if<int*>(&ref.field)) {
       ok = pnh.getParam(ref.name, **i);
     } else if (auto* b = std::get_if<bool*>(&ref.field)) {

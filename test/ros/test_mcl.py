@@ -112,13 +112,17 @@ class MclFixture(unittest.TestCase):
         return state["done"]
 
     def start_at_truth(self):
-        """Give the localiser the true pose; return once its status reports being there."""
+        """Give the localiser the true pose; return once its status reports being where the
+        robot is (compared with the ground truth of the moment: the robot may still coast)."""
         n = self.status.count()
-        x, y, _ = pose_of(self.truth.latest())
-        self.set_pose((x, y, pose_of(self.truth.latest())[2]))
-        self.status.wait_for(lambda m: len(m) > n and math.hypot(m[-1].pose.x - x,
-                                                                 m[-1].pose.y - y) < 0.05,
-                             "the status after the initial pose")
+        self.set_pose(pose_of(self.truth.latest()))
+
+        def there(m):
+            if len(m) <= n:
+                return False
+            x, y, _ = pose_of(self.truth.msgs[-1])
+            return math.hypot(m[-1].pose.x - x, m[-1].pose.y - y) < 0.05
+        self.status.wait_for(there, "the status after the initial pose")
 
     def track(self, seconds):
         """Drive the loop from the true pose; position/yaw RMSE and worst error, samples."""
