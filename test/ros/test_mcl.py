@@ -5,6 +5,7 @@ through the arena's open middle by ground truth; the estimate is read from tf
 stamp. Thresholds are the issue's: tracking RMSE <= 0.05 m / 0.03 rad over 60 s; the paper's
 start converged within 5 s of motion; kidnapped and global recovery (0.25 m / 0.15 rad held
 2 s) within 20 s and 30 s."""
+import bisect
 import math
 import random
 import subprocess
@@ -111,16 +112,27 @@ class MclFixture(unittest.TestCase):
             self.driver.drive(1.0, check)
         return state["done"]
 
+    def truth_at(self, stamp):
+        """The ground-truth pose at `stamp` (the recorded message nearest to it)."""
+        with self.truth.cond:
+            msgs = list(self.truth.msgs)
+        t = stamp.to_sec()
+        i = bisect.bisect_left([m.header.stamp.to_sec() for m in msgs], t)
+        near = [m for m in msgs[max(0, i - 1):i + 1]]
+        return pose_of(min(near, key=lambda m: abs(m.header.stamp.to_sec() - t)))
+
     def start_at_truth(self):
-        """Give the localiser the true pose; return once its status reports being where the
-        robot is (compared with the ground truth of the moment: the robot may still coast)."""
+        """Give the localiser the true pose; return once it reports a pose that matches the
+        truth at the report's own stamp. (Compared with the truth of the moment instead, a
+        report that arrives late while the robot still coasts would never match, and a
+        stopped robot sends no further report.)"""
         n = self.status.count()
         self.set_pose(pose_of(self.truth.latest()))
 
         def there(m):
             if len(m) <= n:
                 return False
-            x, y, _ = pose_of(self.truth.msgs[-1])
+            x, y, _ = self.truth_at(m[-1].header.stamp)
             return math.hypot(m[-1].pose.x - x, m[-1].pose.y - y) < 0.05
         self.status.wait_for(there, "the status after the initial pose")
 
@@ -128,6 +140,7 @@ class MclFixture(unittest.TestCase):
         """Drive the loop from the true pose; position/yaw RMSE and worst error, samples."""
         self.start_at_truth()
         sq = {"p": 0.0, "a": 0.0, "n": 0, "worst": 0.0}
+        sampled = []
 
         def check(now):
             e = self.error_now()
@@ -137,10 +150,16 @@ class MclFixture(unittest.TestCase):
             sq["a"] += e[1] ** 2
             sq["n"] += 1
             sq["worst"] = max(sq["worst"], e[0])
+            sampled.append(now)
 
         self.driver.nearest_start()
+        start = rospy.Time.now().to_sec()
         self.driver.drive(seconds, check)
-        self.assertGreater(sq["n"], 1000)
+        # The error was measured all along the drive (how many samples a loaded machine
+        # manages varies; a gap means the estimate was missing from tf for that long).
+        marks = [start] + sampled + [start + seconds]
+        gap = max(b - a for a, b in zip(marks, marks[1:]))
+        self.assertLess(gap, 2.0, "no estimate on tf for %.1f s of the drive" % gap)
         return (math.sqrt(sq["p"] / sq["n"]), math.sqrt(sq["a"] / sq["n"]), sq["worst"])
 
     def set_pose(self, pose, var=(0.0004, 0.0004, 0.0004)):
