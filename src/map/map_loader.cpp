@@ -8,10 +8,12 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
+#include <vector>
 
 #include "whereami/util/path.hpp"
 #include "whereami/util/yaml_file.hpp"
@@ -101,7 +103,18 @@ void validate(const MapMetadata& meta, const std::string& source) {
   }
 }
 
-MapMetadata readMapYaml(const std::string& yaml_path) {
+namespace {
+
+// The canonical form of a path, for telling whether two names are one file.
+std::string canonical(const std::string& path) {
+  std::error_code ec;
+  const std::filesystem::path p = std::filesystem::weakly_canonical(path, ec);
+  return ec ? path : p.string();
+}
+
+// readMapYaml, following world files to their map; `chain` holds the files read so far.
+MapMetadata readMapYamlFollowing(const std::string& yaml_path, std::vector<std::string>* chain) {
+  chain->push_back(canonical(yaml_path));
   YAML::Node doc;
   try {
     doc = util::readYamlMapping(yaml_path, "map file");
@@ -111,8 +124,15 @@ MapMetadata readMapYaml(const std::string& yaml_path) {
   // A whereami world file names its map: follow it, so one file serves world and map nodes.
   if (!doc["image"] && doc["map"] && doc["map"].IsScalar()) {
     const std::string map_path = util::resolveNextTo(yaml_path, doc["map"].Scalar());
-    if (map_path == yaml_path) throw MapError(yaml_path, "world file names itself as its map");
-    return readMapYaml(map_path);
+    const std::string next = canonical(map_path);
+    for (const std::string& seen : *chain) {
+      if (seen == next) {
+        throw MapError(yaml_path, next == chain->back()
+                                      ? std::string("world file names itself as its map")
+                                      : "its 'map' leads back to " + map_path + " (a loop)");
+      }
+    }
+    return readMapYamlFollowing(map_path, chain);
   }
 
   MapMetadata meta;
@@ -149,6 +169,13 @@ MapMetadata readMapYaml(const std::string& yaml_path) {
 
   validate(meta, yaml_path);
   return meta;
+}
+
+}  // namespace
+
+MapMetadata readMapYaml(const std::string& yaml_path) {
+  std::vector<std::string> chain;
+  return readMapYamlFollowing(yaml_path, &chain);
 }
 
 OccupancyGrid gridFromImage(const Image8& image, const MapMetadata& meta) {

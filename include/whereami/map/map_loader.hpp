@@ -29,11 +29,19 @@ namespace whereami::map {
 class MapError : public std::runtime_error {
  public:
   MapError(const std::string& file, const std::string& problem)
-      : std::runtime_error(file + ": " + problem), file_(file), problem_(problem) {}
+      : std::runtime_error(file + ": " + oneLine(problem)), file_(file), problem_(oneLine(problem)) {}
   const std::string& file() const { return file_; }
   const std::string& problem() const { return problem_; }
 
  private:
+  // Error text is printed as one line: a library's multi-line message (OpenCV's) is folded.
+  static std::string oneLine(std::string s) {
+    while (!s.empty() && (s.back() == '\n' || s.back() == '\r' || s.back() == ' ')) s.pop_back();
+    for (char& c : s) {
+      if (c == '\n' || c == '\r') c = ' ';
+    }
+    return s;
+  }
   std::string file_;
   std::string problem_;
 };

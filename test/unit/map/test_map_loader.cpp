@@ -266,6 +266,20 @@ TEST_F(MapLoaderTest, AWorldFileLeadsToItsMap) {
 
 // ---- bad input: one line naming the file and the problem ----
 
+TEST_F(MapLoaderTest, WorldFilesThatLeadInALoopAreRefused) {
+  // naming itself by another spelling, and two files naming each other
+  const std::string self = writeText("self.yaml", "map: ./self.yaml\n");
+  expectError(self, self, "names itself as its map");
+  const std::string a = writeText("a.yaml", "map: b.yaml\n");
+  const std::string b = writeText("b.yaml", "map: ./a.yaml\n");
+  expectError(a, b, "a loop");
+}
+
+TEST(MapError, IsOneLine) {
+  const whereami::map::MapError e("f.pgm", "not a readable image: first\nsecond\n");
+  EXPECT_STREQ(e.what(), "f.pgm: not a readable image: first second");
+}
+
 TEST_F(MapLoaderTest, MissingYaml) {
   expectError(path("nope.yaml"), path("nope.yaml"), "cannot open map file");
 }
