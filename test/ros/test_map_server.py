@@ -118,6 +118,30 @@ class MapServerTest(unittest.TestCase):
         served = rospy.ServiceProxy("tiny/static_map", GetMap)().map
         self.assertEqual(list(served.data), list(msg.data))
 
+    def test_deprecated_image_resolution_form_reads_negate_and_thresholds(self):
+        # `map_server IMAGE RESOLUTION`, as ROS map_server: origin 0, trinary, and ~negate,
+        # ~occupied_thresh, ~free_thresh from private parameters. An anonymous name, so it
+        # runs beside the other two map_servers.
+        binary = roslib.packages.find_node("whereami", "map_server")[0]
+        image = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "tiny.pgm")
+        proc = subprocess.Popen([binary, image, "0.25", "__ns:=legacy", "_negate:=1",
+                                 "_occupied_thresh:=0.5", "_free_thresh:=0.1"],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                universal_newlines=True)
+        try:
+            msg = Latest("legacy/map", OccupancyGrid).wait()
+        finally:
+            proc.terminate()
+            _, err = proc.communicate(timeout=TIMEOUT)
+        self.assertEqual((msg.info.width, msg.info.height), (3, 2))
+        self.assertAlmostEqual(msg.info.resolution, 0.25, places=6)
+        self.assertEqual((msg.info.origin.position.x, msg.info.origin.position.y), (0.0, 0.0))
+        # negate: occupancy = pixel / 255. Image rows (top first) 0 254 205 / 255 100 50;
+        # occupied above 0.5, free below 0.1; grid rows bottom first.
+        self.assertEqual(list(msg.data), [100, -1, -1,
+                                          0, 100, 100])
+        self.assertIn("deprecated", err)
+
     def test_bad_input_exits_non_zero_with_one_line(self):
         binary = roslib.packages.find_node("whereami", "map_server")
         self.assertTrue(binary, "map_server binary not found")
@@ -133,8 +157,11 @@ class MapServerTest(unittest.TestCase):
         cases = [(os.path.join(tmp, "missing.yaml"), os.path.join(tmp, "missing.yaml")),
                  (bad_mode, bad_mode),
                  (no_image, os.path.join(tmp, "absent.pgm"))]
-        for arg, named in cases:
-            p = subprocess.run([binary[0], arg], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        not_a_number = ([os.path.join(tmp, "x.pgm"), "0.05m"], "0.05m")
+        cases = [([arg], named) for arg, named in cases] + [not_a_number]
+        for args, named in cases:
+            arg = " ".join(args)
+            p = subprocess.run([binary[0]] + args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                timeout=TIMEOUT, universal_newlines=True)
             self.assertEqual(p.returncode, 1, arg)
             lines = p.stderr.strip().splitlines()
