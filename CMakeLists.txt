@@ -194,6 +194,7 @@ if(CATKIN_ENABLE_TESTING)
 
   catkin_add_gtest(test_conversions test/unit/ros/test_conversions.cpp)
   target_link_libraries(test_conversions whereami_ros gtest_main)
+  target_compile_options(test_conversions PRIVATE ${WHEREAMI_WARNINGS})
 
   find_package(rostest REQUIRED)
   add_rostest(test/ros/map_server.test)

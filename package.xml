@@ -28,6 +28,8 @@
   <depend>tf2_geometry_msgs</depend>
   <depend>message_filters</depend>
   <depend>dynamic_reconfigure</depend>
+  <depend>tf2_msgs</depend>
+  <depend>boost</depend>
 
   <!-- ROS-free core -->
   <depend>yaml-cpp</depend>
@@ -38,10 +40,18 @@
   <depend>osmesa</depend>
 
   <exec_depend>robot_state_publisher</exec_depend>
+  <exec_depend>rviz</exec_depend>
 
+  <!-- Python: launch-time tools, the screenshot, the demo -->
   <exec_depend>rospy</exec_depend>
   <exec_depend>roslaunch</exec_depend>
+  <exec_depend>rosgraph</exec_depend>
+  <exec_depend>roslib</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>xvfb</exec_depend>
 
   <test_depend>rostest</test_depend>
   <test_depend>gtest</test_depend>
+  <test_depend>python3-nose</test_depend>
+  <test_depend>benchmark</test_depend>
 </package>

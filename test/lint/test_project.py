@@ -27,6 +27,9 @@ class ProjectLint(unittest.TestCase):
         missing = sorted(deps - listed_keys())
         self.assertEqual(missing, [], "package.xml dependencies with no line in "
                          "scripts/debian-packages.txt: %s" % missing)
+        undeclared = sorted(listed_keys() - deps)
+        self.assertEqual(undeclared, [], "keys in scripts/debian-packages.txt that package.xml "
+                         "does not declare: %s" % undeclared)
 
     def test_generated_maps_match_their_descriptions(self):
         p = subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "generate_maps.py"),
@@ -41,8 +44,9 @@ class ProjectLint(unittest.TestCase):
         self.assertEqual(p.returncode, 0, p.stdout)
 
     def test_core_does_not_include_ros(self):
-        ros_include = re.compile(r'#\s*include\s*[<"](ros/|tf2|nav_msgs|sensor_msgs|geometry_msgs|'
-                                 r'std_msgs|catkin|whereami/ros/)')
+        ros_include = re.compile(r'#\s*include\s*[<"](ros/|tf2|[a-z_]*_msgs/|[a-z_]*_srvs/|catkin|'
+                                 r'whereami/ros/|urdf/|message_filters/|dynamic_reconfigure/|'
+                                 r'actionlib/|rosbag/|image_transport/|whereami/[A-Z])')
         offenders = []
         for base in ("include/whereami", "src"):
             for dirpath, _, files in os.walk(os.path.join(ROOT, base)):
@@ -56,10 +60,6 @@ class ProjectLint(unittest.TestCase):
                             if ros_include.search(line):
                                 offenders.append("%s:%d" % (os.path.relpath(path, ROOT), n))
         self.assertEqual(offenders, [], "ROS includes in the ROS-free core: %s" % offenders)
-
-
-if __name__ == "__main__":
-    unittest.main()
 
 class ShippedConfigLint(unittest.TestCase):
     """Every shipped parameter file loads and agrees with the node's built-in defaults."""
@@ -113,3 +113,7 @@ class ShippedConfigLint(unittest.TestCase):
             for n, line in enumerate(f, 1):
                 if re.match(r"^\w+:", line) and "#" not in line:
                     self.fail("config/ekf.yaml:%d: no comment (meaning, unit): %s" % (n, line.strip()))
+
+
+if __name__ == "__main__":
+    unittest.main()
