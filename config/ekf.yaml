@@ -16,6 +16,7 @@ world: ""                     # world file listing the camera landmarks (solids 
 initial_pose_x: 0.0           # [m]
 initial_pose_y: 0.0           # [m]
 initial_pose_a: 0.0           # [rad]
+initial_pose_world: ""        # world file whose spawn pose is the initial pose instead of the three above; "": none
 initial_cov_xx: 0.25          # [m^2] (amcl's default)
 initial_cov_yy: 0.25          # [m^2]
 initial_cov_aa: 0.06853892    # [rad^2] ((pi/12)^2)

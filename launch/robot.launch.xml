@@ -16,17 +16,28 @@
   <!-- With localiser:=mcl, also run the EKF passively (no map->odom) for a head-to-head. -->
   <arg name="ekf_beside" default="false"/>
 
+  <!-- What is not there is refused when the launch file is read, naming the reason (an
+       unknown name in $(eval) makes roslaunch stop with it and exit 1). -->
+  <arg name="_localiser_check" value="$(eval localiser in ('mcl', 'ekf', 'truth', 'none') or
+       localiser_must_be_mcl_ekf_truth_or_none)"/>
+  <arg name="_navigation_check" value="$(eval not navigation or
+       navigation_is_not_implemented_yet_use_navigation_false)"/>
+
+  <arg name="_spawn_given" value="$(eval (arg('x'), arg('y'), arg('yaw')) != ('', '', ''))"/>
+
   <param name="/use_sim_time" value="true"/>
   <param name="robot_description" textfile="$(find whereami)/urdf/$(arg robot).urdf"/>
 
   <node pkg="whereami" type="world" name="world" required="true" output="screen">
     <rosparam command="load" file="$(find whereami)/config/world.yaml"/>
     <param name="world" value="$(arg world)"/>
+    <param name="robot_description_file" value="$(find whereami)/urdf/$(arg robot).urdf"/>
     <param name="seed" value="$(arg seed)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
-    <param name="x" value="$(arg x)" if="$(eval arg('x') != '')"/>
-    <param name="y" value="$(arg y)" if="$(eval arg('y') != '')"/>
-    <param name="yaw" value="$(arg yaw)" if="$(eval arg('yaw') != '')"/>
+    <!-- the spawn: x, y, yaw (one left empty: 0); all three empty: the world file's -->
+    <param name="x" value="$(eval arg('x') or 0.0)" if="$(arg _spawn_given)"/>
+    <param name="y" value="$(eval arg('y') or 0.0)" if="$(arg _spawn_given)"/>
+    <param name="yaw" value="$(eval arg('yaw') or 0.0)" if="$(arg _spawn_given)"/>
     <param name="publish_truth_tf" value="$(eval arg('localiser') == 'truth')"/>
   </node>
 
@@ -37,28 +48,27 @@
     <param name="publish_frequency" value="50.0"/>
   </node>
 
-  <!-- The localiser starts from the spawn pose (x, y, yaw; 0 when not given, the worlds'
-       usual spawn) with amcl's default initial covariance. -->
+  <!-- The localiser starts from the spawn pose (x, y, yaw as the world has them; the world
+       file's spawn when none is given) with amcl's default initial covariance. -->
   <group if="$(eval localiser == 'mcl')">
     <include file="$(find whereami)/launch/mcl.launch.xml">
-      <arg name="x" value="$(eval arg('x') if arg('x') != '' else 0.0)"/>
-      <arg name="y" value="$(eval arg('y') if arg('y') != '' else 0.0)"/>
-      <arg name="yaw" value="$(eval arg('yaw') if arg('yaw') != '' else 0.0)"/>
+      <arg name="x" value="$(arg x)"/>
+      <arg name="y" value="$(arg y)"/>
+      <arg name="yaw" value="$(arg yaw)"/>
+      <arg name="world" value="$(arg world)"/>
       <arg name="seed" value="$(arg seed)"/>
     </include>
   </group>
   <group if="$(eval localiser == 'ekf' or (localiser == 'mcl' and ekf_beside))">
     <include file="$(find whereami)/launch/ekf.launch.xml">
-      <arg name="x" value="$(eval arg('x') if arg('x') != '' else 0.0)"/>
-      <arg name="y" value="$(eval arg('y') if arg('y') != '' else 0.0)"/>
-      <arg name="yaw" value="$(eval arg('yaw') if arg('yaw') != '' else 0.0)"/>
+      <arg name="x" value="$(arg x)"/>
+      <arg name="y" value="$(arg y)"/>
+      <arg name="yaw" value="$(arg yaw)"/>
       <arg name="world" value="$(arg world)"/>
       <arg name="publish_tf" value="$(eval localiser == 'ekf')"/>
     </include>
   </group>
-  <group if="$(arg navigation)">
-    <include file="$(find whereami)/launch/navigation.launch.xml"/>
-  </group>
+  <!-- navigation: refused above until the navigation node lands -->
 
   <node if="$(eval arg('rviz') and not arg('headless'))" pkg="rviz" type="rviz" name="rviz"
         args="-d $(find whereami)/config/whereami.rviz"/>

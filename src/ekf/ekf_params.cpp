@@ -47,6 +47,7 @@ std::vector<ParamRef> paramTable(EkfNodeParams* p) {
       {"initial_pose_x", &p->initial_pose_x},
       {"initial_pose_y", &p->initial_pose_y},
       {"initial_pose_a", &p->initial_pose_a},
+      {"initial_pose_world", &p->initial_pose_world},
       {"initial_cov_xx", &p->initial_cov_xx},
       {"initial_cov_yy", &p->initial_cov_yy},
       {"initial_cov_aa", &p->initial_cov_aa},

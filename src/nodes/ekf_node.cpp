@@ -91,6 +91,12 @@ class EkfNode {
       readParams(pnh_, &params_);
       localiser_ = std::make_unique<ekf::EkfLocaliser>(params_.localiser);
       if (!params_.world.empty()) loadLandmarks(params_.world);
+      if (!params_.initial_pose_world.empty()) {
+        const Pose2 spawn = whereami::sim::loadWorld(params_.initial_pose_world).spawn;
+        params_.initial_pose_x = spawn.x;
+        params_.initial_pose_y = spawn.y;
+        params_.initial_pose_a = spawn.yaw;
+      }
     } catch (const std::exception& e) {
       fatal_ = e.what();
       return;

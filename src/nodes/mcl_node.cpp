@@ -35,6 +35,7 @@
 #include "whereami/ros/conversions.hpp"
 #include "whereami/ros/laser_scan.hpp"
 #include "whereami/ros/localiser_io.hpp"
+#include "whereami/sim/world.hpp"
 
 namespace {
 
@@ -107,7 +108,12 @@ class MclNode {
     seed_ = static_cast<std::uint64_t>(pnh_.param("seed", 1));
     use_map_topic_ = pnh_.param("use_map_topic", true);
     first_map_only_ = pnh_.param("first_map_only", false);
-    readInitialPose();
+    try {
+      readInitialPose();
+    } catch (const std::exception& e) {
+      fatal_ = e.what();
+      return;
+    }
     reconfigure_.setCallback(
         [this](whereami::MCLConfig& c, uint32_t level) { onReconfigure(c, level); });
   }
@@ -139,10 +145,15 @@ class MclNode {
   }
 
  private:
+  // The initial pose: initial_pose_x|y|a (amcl), or the spawn pose of the world file in
+  // ~initial_pose_world when that is set (the bring-up starts the filter where the world
+  // spawns the robot). Throws on a world file that does not load.
   void readInitialPose() {
     initial_pose_.x = pnh_.param("initial_pose_x", 0.0);
     initial_pose_.y = pnh_.param("initial_pose_y", 0.0);
     initial_pose_.yaw = pnh_.param("initial_pose_a", 0.0);
+    const std::string world = pnh_.param<std::string>("initial_pose_world", "");
+    if (!world.empty()) initial_pose_ = whereami::sim::loadWorld(world).spawn;
     initial_cov_ = Eigen::Matrix3d::Zero();
     initial_cov_(0, 0) = pnh_.param("initial_cov_xx", 0.5 * 0.5);
     initial_cov_(1, 1) = pnh_.param("initial_cov_yy", 0.5 * 0.5);
@@ -430,6 +441,7 @@ class MclNode {
     initial_pose_ = now;
     initial_cov_ = Eigen::Matrix3d::Zero();
     for (int i = 0; i < 3; ++i) initial_cov_(i, i) = e.covariance(i, i);
+    pnh_.setParam("initial_pose_world", "");  // a restart resumes from the saved pose
     pnh_.setParam("initial_pose_x", now.x);
     pnh_.setParam("initial_pose_y", now.y);
     pnh_.setParam("initial_pose_a", now.yaw);

@@ -202,8 +202,8 @@ class MclFixture(unittest.TestCase):
 
 class MclTest(MclFixture):
     def test_1_paper_start_converges_within_5_s_of_motion(self):
-        # The node started at initial_pose (0, 0, 0) with amcl's default covariance; the robot
-        # spawned there.
+        # The launch gives no spawn pose: the robot spawned where the world file says, and the
+        # node started there (initial_pose_world) with amcl's default covariance.
         motion = rospy.Time.now().to_sec()
         converged = {"t": None}
 

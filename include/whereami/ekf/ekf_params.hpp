@@ -29,6 +29,7 @@ struct EkfNodeParams {
   double initial_pose_x = 0.0;         ///< m
   double initial_pose_y = 0.0;         ///< m
   double initial_pose_a = 0.0;         ///< rad
+  std::string initial_pose_world;      ///< world file whose spawn is the initial pose ("" none)
   double initial_cov_xx = 0.25;        ///< m^2
   double initial_cov_yy = 0.25;        ///< m^2
   double initial_cov_aa = 0.06853892;  ///< rad^2, (pi/12)^2

@@ -1,0 +1,65 @@
+"""Bring-up lint: what the launch files start and with which parameters, read by roslaunch
+itself (--nodes, --dump-params: the files are parsed, nothing runs)."""
+import os
+import unittest
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+LAUNCH = os.path.join(ROOT, "launch", "alternative.launch")
+
+
+def load(*args):
+    """(full node names, {param name: value}) of alternative.launch with `args`."""
+    import roslaunch.config
+    os.environ["ROS_PACKAGE_PATH"] = ROOT + os.pathsep + os.environ.get("ROS_PACKAGE_PATH", "")
+    config = roslaunch.config.load_config_default([(LAUNCH, list(args))], None, verbose=False)
+    nodes = {(n.namespace.rstrip("/") + "/" + n.name) for n in config.nodes}
+    return nodes, {k: v.value for k, v in config.params.items()}
+
+
+def refusal(*args):
+    """The error roslaunch gives for `args`, or None when it loads."""
+    try:
+        load(*args)
+    except Exception as e:  # roslaunch's XmlParseException / RLException
+        return str(e)
+    return None
+
+
+class LaunchLint(unittest.TestCase):
+    def test_unknown_localiser_is_refused_by_name(self):
+        self.assertIn("localiser_must_be_mcl_ekf_truth_or_none", refusal("localiser:=amcl"))
+
+    def test_navigation_is_refused_until_it_exists(self):
+        self.assertIn("navigation_is_not_implemented_yet", refusal("navigation:=true"))
+
+    def test_each_localiser_starts_its_node(self):
+        for localiser, nodes in (("none", set()), ("truth", set()), ("mcl", {"/mcl"}),
+                                 ("ekf", {"/ekf"})):
+            started, _ = load("localiser:=" + localiser)
+            self.assertEqual(started & {"/mcl", "/ekf"}, nodes, localiser)
+            self.assertTrue({"/world", "/map_server", "/robot_state_publisher"} <= started)
+
+    def test_no_spawn_given_means_the_world_files_spawn_for_world_and_localisers(self):
+        office = os.path.join(ROOT, "worlds", "office.yaml")
+        _, d = load("localiser:=mcl", "ekf_beside:=true", "world:=" + office)
+        self.assertNotIn("/world/x", d)  # the world node takes its spawn from the file
+        self.assertEqual(d["/mcl/initial_pose_world"], office)
+        self.assertEqual(d["/ekf/initial_pose_world"], office)
+
+    def test_a_given_spawn_goes_to_world_and_localiser_alike(self):
+        for x in ("1.5", "0"):  # 0 as well: a zero must not read as "not given"
+            _, d = load("localiser:=mcl", "x:=" + x, "y:=-2", "yaw:=0.5")
+            pose = (float(x), -2.0, 0.5)
+            self.assertEqual((d["/world/x"], d["/world/y"], d["/world/yaw"]), pose)
+            self.assertEqual((d["/mcl/initial_pose_x"], d["/mcl/initial_pose_y"],
+                              d["/mcl/initial_pose_a"]), pose)
+            self.assertNotIn("/mcl/initial_pose_world", d)
+
+    def test_the_world_node_is_told_the_urdf_file(self):
+        _, d = load()
+        self.assertEqual(d["/world/robot_description_file"],
+                         os.path.join(ROOT, "urdf", "alternative.urdf"))
+
+
+if __name__ == "__main__":
+    unittest.main()
