@@ -1,16 +1,19 @@
-# world node parameters (private, ~). Every value here is the built-in default; units in [].
+# world node parameters (private, ~). Every value here is the built-in default except
+# odom/slip_stddev (built in: 0, perfect odometry; shipped: 0.01); units in [].
 # Loaded by launch/robot.launch.xml; override with rosparam or the launch args.
 
 seed: 1                   # random seed of every noise stream; same seed + same commands = same run
 real_time_factor: 1.0     # 1 = real time, k = k times faster, 0 = as fast as the machine allows
 physics_rate: 500.0       # [Hz] physics steps per simulated second
-clock_rate: 200.0         # [Hz] /clock messages per simulated second
+clock_rate: 200.0         # [Hz] at least this many /clock messages per simulated second (also one
+                          #      before every sensor message, so no stamp is ahead of the clock)
 odom_rate: 50.0           # [Hz] odom, tf odom->base_footprint, joint_states, ground_truth
 cmd_timeout: 0.5          # [s] the wheels stop when no cmd_vel came for this long (<= 0: never)
 max_wheel_accel: 10.0     # [rad/s^2] wheel angular acceleration limit (the URDF's torque limit also bounds it)
 odom_frame: odom
 map_frame: map            # frame of ground_truth (the world file's map frame)
 publish_truth_tf: false   # true: publish map->odom from ground truth (a perfect localiser; off by default)
+render_unsubscribed: false  # true: cast the laser and render the camera even with no subscriber
 
 # Laser (defaults: the paper's Hokuyo-like 180 degree scanner, reduced to 360 beams)
 laser:
@@ -31,7 +34,8 @@ odom:
   separation_error: 0.0     # relative error of the wheel separation the odometry assumes
   slip_stddev: 0.01         # [rad^0.5] random slip: variance slip_stddev^2 per radian of wheel rotation
 
-# Camera (OSMesa offscreen rendering; rendered only while someone subscribes)
+# Camera (OSMesa offscreen rendering; rendered only while someone subscribes, as is the laser,
+# unless render_unsubscribed is true: the benchmark's "every sensor at its rate")
 camera:
   enabled: true
   width: 320                # [px]

@@ -59,6 +59,10 @@ class WorldNode {
     if (!nh_.searchParam("robot_description", key) || !nh_.getParam(key, urdf)) {
       return fail("robot_description", "parameter not set (load the robot's URDF into it)");
     }
+    // The file the launch loaded robot_description from, to name it in errors.
+    const std::string urdf_file = pnh_.param<std::string>("robot_description_file", "");
+    const std::string urdf_source =
+        urdf_file.empty() ? std::string("robot_description") : urdf_file + " (robot_description)";
     std::string world_path;
     if (!pnh_.getParam("world", world_path)) return fail("~world", "parameter not set");
 
@@ -74,7 +78,7 @@ class WorldNode {
     sim::RobotModel robot;
     sim::World world;
     try {
-      robot = sim::parseRobotModel(urdf, "robot_description", names);
+      robot = sim::parseRobotModel(urdf, urdf_source, names);
       world = sim::loadWorld(world_path);
     } catch (const std::exception& e) {
       std::cerr << "world: error: " << e.what() << std::endl;
@@ -106,6 +110,7 @@ class WorldNode {
     real_time_factor_ = pnh_.param("real_time_factor", 1.0);
     publish_truth_tf_ = pnh_.param("publish_truth_tf", false);
     clock_rate_ = pnh_.param("clock_rate", 200.0);
+    render_unsubscribed_ = pnh_.param("render_unsubscribed", false);
     exit_after_ = pnh_.param("exit_after", 0.0);
     if (!(real_time_factor_ >= 0.0)) return fail("~real_time_factor", "must be >= 0");
     if (!(clock_rate_ > 0.0)) return fail("~clock_rate", "must be positive");
@@ -137,7 +142,9 @@ class WorldNode {
         camera_.reset();
       }
     }
-    clock_every_ = std::max<std::uint64_t>(1, std::llround(p.physics_rate / clock_rate_));
+    // At least clock_rate: every k-th step with k the largest that keeps up with it.
+    clock_every_ = std::max<std::uint64_t>(
+        1, static_cast<std::uint64_t>(std::floor(p.physics_rate / clock_rate_ + 1e-9)));
 
     clock_pub_ = nh_.advertise<rosgraph_msgs::Clock>("/clock", 10);
     odom_pub_ = nh_.advertise<nav_msgs::Odometry>("odom", 10);
@@ -175,7 +182,9 @@ class WorldNode {
       }
       const unsigned due = sim_->step();
       const ros::Time stamp(sim_->time());
-      if (sim_->steps() % clock_every_ == 0) publishClock();
+      // The clock first, so that no message is stamped ahead of it (tf and message filters
+      // in the subscribers see the stamp's time as now, not the future).
+      if (due != 0 || sim_->steps() % clock_every_ == 0) publishClock();
       if (due & sim::Simulator::kOdom) publishOdometry(stamp);
       if (due & sim::Simulator::kLaser) publishScan(stamp);
       if ((due & sim::Simulator::kCamera) && camera_) publishCamera(stamp);
@@ -331,7 +340,7 @@ class WorldNode {
   }
 
   void publishScan(const ros::Time& stamp) {
-    if (scan_pub_.getNumSubscribers() == 0) return;
+    if (scan_pub_.getNumSubscribers() == 0 && !render_unsubscribed_) return;
     const auto& lp = sim_->params().laser;
     sensor_msgs::LaserScan s;
     s.header.stamp = stamp;
@@ -348,7 +357,10 @@ class WorldNode {
   }
 
   void publishCamera(const ros::Time& stamp) {
-    if (image_pub_.getNumSubscribers() == 0 && info_pub_.getNumSubscribers() == 0) return;
+    if (image_pub_.getNumSubscribers() == 0 && info_pub_.getNumSubscribers() == 0 &&
+        !render_unsubscribed_) {
+      return;
+    }
     const auto& k = camera_->intrinsics();
     sensor_msgs::Image img;
     img.header.stamp = stamp;
@@ -394,7 +406,7 @@ class WorldNode {
   std::unique_ptr<sim::Simulator> sim_;
   std::unique_ptr<sim::CameraRenderer> camera_;
   bool camera_enabled_ = true;
-  bool publish_truth_tf_ = false;
+  bool publish_truth_tf_ = false, render_unsubscribed_ = false;
   double real_time_factor_ = 1.0, clock_rate_ = 200.0, exit_after_ = 0.0;
   std::uint64_t clock_every_ = 1;
   Script script_;
