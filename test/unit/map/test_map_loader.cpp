@@ -154,6 +154,22 @@ TEST_F(MapLoaderTest, ScaleModeInterpolatesBetweenThresholds) {
   EXPECT_EQ(rowsOf(g), expected);
 }
 
+TEST_F(MapLoaderTest, ScaleModeNegatesBeforeScaling) {
+  // the pixels of the test above, inverted: 255 - p gives back 150, 200, 110, 0, 255
+  writeGray("m.pgm", {{105, 55, 145, 255, 0}});
+  const OccupancyGrid g = loadMap(writeYaml("m.pgm", "mode: scale\n", 0.6, 0.2, "1"));
+  const std::vector<std::vector<int>> expected = {{52, 4, 91, 100, 0}};
+  EXPECT_EQ(rowsOf(g), expected);
+}
+
+TEST_F(MapLoaderTest, RawModeNegatesTheValue) {
+  // as map_server: value = 255 - p, stored as a signed byte (245 -> -11, 155 -> -101)
+  writeGray("m.pgm", {{255, 10, 100, 0}});
+  const OccupancyGrid g = loadMap(writeYaml("m.pgm", "mode: raw\n", 0.65, 0.196, "1"));
+  const std::vector<std::vector<int>> expected = {{0, -11, -101, -1}};
+  EXPECT_EQ(rowsOf(g), expected);
+}
+
 TEST_F(MapLoaderTest, ScaleModeTransparentPixelsAreUnknownAndAlphaIsNotAveraged) {
   writeColourRow("m.png", {{150, 150, 150, 0},      // between thresholds, transparent -> -1
                            {0, 0, 0, 0},            // occupied colour wins over alpha -> 100
