@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """rostest of the world node (see world.test). Runs on sim time; waits on conditions with
-timeouts, never on sleeps."""
+timeouts, never on sleeps. Dimensions and limits come from robot_description, the map and the
+node's parameters, never written twice here."""
 import math
 import os
 import subprocess
@@ -11,14 +12,30 @@ import unittest
 import rospy
 import rostest
 import roslib.packages
+import tf2_ros
 from geometry_msgs.msg import Pose2D, Twist
-from nav_msgs.msg import Odometry
-from sensor_msgs.msg import Image, LaserScan
+from nav_msgs.msg import OccupancyGrid, Odometry
+from sensor_msgs.msg import CameraInfo, Image, JointState, LaserScan
 from std_srvs.srv import Empty
 from whereami.msg import Contacts
 from whereami.srv import Teleport
 
-from sim_helpers import WALL_TIMEOUT, Recorder, pose_of, relative, wait_sim_time
+from sim_helpers import (WALL_TIMEOUT, Recorder, RobotGeometry, angle_diff, first_occupied_face,
+                         pose_of, relative, wait_sim_time)
+
+DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data")
+PKG = roslib.packages.get_pkg_dir("whereami")
+# A straight corridor in the arena along y = -2 from x = 2.5 west to the west bay's barrier:
+# over 5 m, enough to reach top speed (2 s at the default wheel acceleration) before the wall.
+CORRIDOR_START = (2.5, -2.0, math.pi)
+WEST = (-1.0, 0.0)
+
+
+def finite_odometry(m):
+    p, t = m.pose.pose, m.twist.twist
+    return all(math.isfinite(v) for v in (
+        p.position.x, p.position.y, p.position.z, p.orientation.x, p.orientation.y,
+        p.orientation.z, p.orientation.w, t.linear.x, t.linear.y, t.angular.z))
 
 
 class WorldTest(unittest.TestCase):
@@ -29,23 +46,141 @@ class WorldTest(unittest.TestCase):
         cls.odom = Recorder("odom", Odometry)
         cls.scan = Recorder("scan", LaserScan)
         cls.image = Recorder("camera/image_raw", Image)
+        cls.info = Recorder("camera/camera_info", CameraInfo)
+        cls.joints = Recorder("joint_states", JointState)
         cls.contacts = Recorder("contacts", Contacts)
+        # A second world with the shipped odometry noise, driven by its own ~script.
+        cls.noisy_truth = Recorder("noisy/ground_truth", Odometry)
+        cls.noisy_odom = Recorder("noisy/odom", Odometry)
+        cls.noisy_joints = Recorder("noisy/joint_states", JointState)
+        cls.noisy_contacts = Recorder("noisy/contacts", Contacts)
         cls.cmd = rospy.Publisher("cmd_vel", Twist, queue_size=10)
+        cls.tf = tf2_ros.Buffer(rospy.Duration(30.0))
+        cls.tf_listener = tf2_ros.TransformListener(cls.tf)
         rospy.wait_for_service("world/teleport", timeout=WALL_TIMEOUT)
         cls.teleport = rospy.ServiceProxy("world/teleport", Teleport)
         cls.reset = rospy.ServiceProxy("world/reset_world", Empty)
+        cls.geometry = RobotGeometry(
+            rospy.get_param("robot_description"),
+            base=rospy.get_param("world/base_frame", "base_footprint"),
+            left_wheel_joint=rospy.get_param("world/left_wheel_joint", "left_wheel_joint"),
+            right_wheel_joint=rospy.get_param("world/right_wheel_joint", "right_wheel_joint"))
+        cls.map = rospy.wait_for_message("map", OccupancyGrid, timeout=WALL_TIMEOUT)
 
-    def drive(self, v, w, seconds):
-        """Publish cmd_vel at 20 Hz of sim time for `seconds`, then stop."""
+    # --- helpers -------------------------------------------------------------------------
+
+    def drive(self, v, w, seconds, stop=True):
+        """Publish cmd_vel at 20 Hz of sim time for `seconds`, then (unless stop=False) stop.
+        Returns the sim time (as this node saw it, never ahead of the world's) of the last
+        (v, w) published."""
         end = rospy.Time.now().to_sec() + seconds
         t = Twist()
         t.linear.x, t.angular.z = v, w
-        while rospy.Time.now().to_sec() < end:
+        while True:
+            now = rospy.Time.now().to_sec()
+            if now >= end:
+                break
             self.cmd.publish(t)
-            wait_sim_time(rospy.Time.now().to_sec() + 0.05)
-        self.cmd.publish(Twist())
+            last = now
+            wait_sim_time(now + 0.05)
+        if stop:
+            self.cmd.publish(Twist())
+        return last
 
-    def test_1_rates_frames_and_camera(self):
+    def place(self, x, y, yaw):
+        """Teleport to (x, y, yaw) and return the first ground truth there."""
+        self.assertTrue(self.teleport(Pose2D(x, y, yaw)).success)
+
+        def there(m):
+            p = pose_of(m[-1])
+            return math.hypot(p[0] - x, p[1] - y) < 1e-6 and abs(angle_diff(p[2], yaw)) < 1e-6
+        return self.truth.wait_for(there, "the teleport to (%g, %g, %g)" % (x, y, yaw))
+
+    def stop_and_wait_at_rest(self):
+        self.cmd.publish(Twist())
+        return self.truth.wait_for(
+            lambda m: m[-1].twist.twist.linear.x == 0.0 and m[-1].twist.twist.angular.z == 0.0,
+            "the robot at rest")
+
+    def between(self, rec, t0, t1):
+        with rec.cond:
+            return [m for m in rec.msgs if t0 <= m.header.stamp.to_sec() <= t1]
+
+    def west_wall_face(self, pose):
+        """x of the face of the first wall the robot at `pose` meets driving west, from the map
+        (the cells the world node extrudes) across the robot's whole width."""
+        g = self.geometry
+        y_lo, y_hi = -g.reach(pose, (0.0, -1.0)), g.reach(pose, (0.0, 1.0))
+        return first_occupied_face(self.map, -g.reach(pose, WEST), y_lo, y_hi, -1)
+
+    def into_the_west_wall(self, start, v, seconds):
+        """From `start` (facing west) command speed v until the robot is stopped at a wall,
+        push on for 1 s; returns (truth on stopping, truth after pushing, wall face x, messages of
+        the run)."""
+        t_start = self.place(*start).header.stamp.to_sec()
+        wall = self.west_wall_face(start)
+        n_before = self.contacts.latest().collisions
+        end = t_start + seconds
+        t = Twist()
+        t.linear.x = v
+        while True:
+            now = rospy.Time.now().to_sec()
+            self.assertLess(now, end, "the robot did not stop at the wall within %.0f s" % seconds)
+            self.cmd.publish(t)
+            c, truth = self.contacts.latest(), self.truth.latest()
+            if c.in_contact and c.collisions > n_before and abs(truth.twist.twist.linear.x) < 1e-3:
+                break
+            wait_sim_time(now + 0.05)
+        self.assertEqual(c.touching, "wall")
+        stopped = truth
+        odom_stopped = self.odom.wait_for(
+            lambda m: m[-1].header.stamp >= stopped.header.stamp, "odometry at the stop")
+        self.drive(v, 0.0, 1.0)  # keep pushing
+        t_end = rospy.Time.now().to_sec()
+        pushed = self.truth.wait_for(lambda m: m[-1].header.stamp.to_sec() >= t_end, "the push")
+        odom_pushed = self.odom.wait_for(
+            lambda m: m[-1].header.stamp >= pushed.header.stamp, "odometry after the push")
+        # While the robot is held by the wall its wheels turn on (they slip), so odometry runs
+        # ahead of ground truth, as on a real robot (docs/world.md).
+        wheel_speed = min(abs(v), self.geometry.top_speed)
+        self.assertGreater(math.hypot(pose_of(odom_pushed)[0] - pose_of(odom_stopped)[0],
+                                      pose_of(odom_pushed)[1] - pose_of(odom_stopped)[1]),
+                           0.5 * wheel_speed * 1.0, "the wheels slip against the wall")
+        run = self.between(self.truth, t_start, pushed.header.stamp.to_sec())
+        rospy.loginfo("into the wall at %.2f m/s: fastest %.5f m/s, stopped x %.5f, pushed x "
+                      "%.5f", v, max(abs(m.twist.twist.linear.x) for m in run),
+                      pose_of(stopped)[0], pose_of(pushed)[0])
+        return stopped, pushed, wall, run
+
+    def assert_front_at_wall(self, truth, wall):
+        """The robot's front ends within 1 cm of the wall's face, and not beyond it. The front
+        is the westmost point of all its collision geometry (what the physics collides), which
+        is, on both robots today, the camera's box, 5 cm ahead of the chassis. "Not beyond"
+        allows 0.2 mm for the contact solver's residual penetration (0.03 mm at top speed)."""
+        front = -self.geometry.reach(pose_of(truth), WEST)
+        gap = front - wall
+        rospy.loginfo("front at %.5f, wall face at %.5f: gap %.3e m", front, wall, gap)
+        self.assertGreaterEqual(gap, -0.0002, "front %.5f is %.5f m inside the wall at %.5f"
+                                % (front, -gap, wall))
+        self.assertLessEqual(gap, 0.01, "front %.4f stopped %.4f m short of the wall at %.4f"
+                             % (front, gap, wall))
+
+    def run_world_expecting_error(self, args, ns="bad_world"):
+        """Run the world binary with `args`; it must exit 1 with one line on stderr, returned."""
+        binary = roslib.packages.find_node("whereami", "world")[0]
+        p = subprocess.run([binary] + args + ["__name:=world", "__ns:=/" + ns],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                           universal_newlines=True, timeout=WALL_TIMEOUT)
+        self.assertEqual(p.returncode, 1, p.stderr)
+        lines = p.stderr.strip().splitlines()
+        self.assertEqual(len(lines), 1, p.stderr)
+        self.assertTrue(lines[0].startswith("world: error: "), lines[0])
+        rospy.loginfo("bad input: %s", lines[0])
+        return lines[0]
+
+    # --- tests ---------------------------------------------------------------------------
+
+    def test_01_rates_frames_and_camera(self):
         for rec, n in ((self.scan, 30), (self.odom, 150), (self.image, 20)):
             rec.wait_for(lambda m, n=n: len(m) >= n, "%d messages" % n)
         for rec, rate in ((self.scan, 10.0), (self.odom, 50.0), (self.image, 5.0)):
@@ -71,45 +206,80 @@ class WorldTest(unittest.TestCase):
         var = sum((b - mean) ** 2 for b in data[::7]) / len(data[::7])
         self.assertGreater(math.sqrt(var), 10.0, "the camera image is not uniform")
 
-    def test_2_noise_free_odometry_follows_ground_truth(self):
-        start_truth = self.truth.latest()
+    def test_04_noise_free_odometry_follows_ground_truth(self):
+        start_truth = self.place(-1.5, -1.0, 0.0)
         stamp0 = start_truth.header.stamp
+        self.odom.wait_for(lambda m: m[-1].header.stamp >= stamp0, "odometry at the start")
         self.drive(0.3, 0.0, 2.0)
         self.drive(0.25, 0.5, 2.0)
         last = self.truth.latest().header.stamp
+        self.odom.wait_for(lambda m: m[-1].header.stamp >= last, "odometry at the end")
         odom_by_stamp = {m.header.stamp: m for m in self.odom.msgs}
         t0 = pose_of(start_truth)
         o0 = pose_of(odom_by_stamp[stamp0])
         compared = 0
-        worst = 0.0
+        worst = worst_yaw = 0.0
         for m in self.truth.msgs:
             if m.header.stamp <= stamp0 or m.header.stamp > last or m.header.stamp not in odom_by_stamp:
                 continue
             dt = relative(t0, pose_of(m))
             do = relative(o0, pose_of(odom_by_stamp[m.header.stamp]))
             worst = max(worst, math.hypot(dt[0] - do[0], dt[1] - do[1]))
+            worst_yaw = max(worst_yaw, abs(angle_diff(dt[2], do[2])))
             compared += 1
         self.assertGreater(compared, 100)
         moved = relative(t0, pose_of(self.truth.latest()))
         self.assertGreater(math.hypot(moved[0], moved[1]), 0.8, "the robot drove")
+        self.assertGreater(abs(moved[2]), 0.5, "the robot turned")
         self.assertLess(worst, 0.001, "odometry without noise equals ground truth to 1 mm")
+        self.assertLess(worst_yaw, 0.001, "... and its yaw to 1 mrad")
 
-    def test_3_a_wall_stops_the_robot(self):
-        # West wall of the arena: its east face is at x = -2.925 between y = -4.5 and 0.
-        self.teleport(Pose2D(-2.2, -2.0, math.pi))
-        self.truth.wait_for(lambda m: abs(pose_of(m[-1])[0] + 2.2) < 1e-6, "the teleport")
-        before = self.contacts.latest().collisions
-        self.drive(0.4, 0.0, 4.0)
-        x_stop = pose_of(self.truth.latest())[0]
-        self.drive(0.4, 0.0, 1.0)  # keep pushing
-        x_after = pose_of(self.truth.latest())[0]
-        self.assertGreater(x_stop, -2.925, "not through the wall")
-        self.assertLess(x_stop, -2.925 + 0.5, "drove up to the wall")
-        self.assertAlmostEqual(x_after, x_stop, delta=0.01)
-        c = self.contacts.wait_for(lambda m: m[-1].collisions > before, "a collision")
-        self.assertEqual(c.touching, "wall")
+    def test_06_a_wall_stops_the_robot(self):
+        # The west bay's barrier, driven into slowly; its face comes from the map.
+        stopped, pushed, wall, _ = self.into_the_west_wall((-2.2, -2.0, math.pi), 0.4, 6.0)
+        self.assertLess(wall, -2.5, "the wall of the west bay")
+        self.assert_front_at_wall(stopped, wall)
+        self.assert_front_at_wall(pushed, wall)
+        self.assertAlmostEqual(pose_of(pushed)[0], pose_of(stopped)[0], delta=0.001,
+                               msg="pushing on does not move it")
 
-    def test_4_teleport_moves_ground_truth_not_odometry(self):
+    def test_07_a_wall_stops_the_robot_at_top_speed(self):
+        top = self.geometry.top_speed  # the URDF's wheel speed limit times the wheel radius
+        stopped, pushed, wall, run = self.into_the_west_wall(CORRIDOR_START, top, 10.0)
+        fastest = max(abs(m.twist.twist.linear.x) for m in run)
+        self.assertGreaterEqual(fastest, 0.99 * top, "reached top speed before the wall")
+        self.assertLessEqual(fastest, 1.01 * top)
+        self.assert_front_at_wall(stopped, wall)
+        self.assert_front_at_wall(pushed, wall)
+        self.assertAlmostEqual(pose_of(pushed)[0], pose_of(stopped)[0], delta=0.001,
+                               msg="pushing on does not move it")
+        self.assertLess(max(abs(pose_of(m)[1] - CORRIDOR_START[1]) for m in run), 0.01,
+                        "straight into the wall")
+
+    def test_08_speed_above_the_wheel_limit_is_clamped(self):
+        g = self.geometry
+        # Straight: 50 times the top speed, along the corridor into the wall.
+        stopped, pushed, wall, run = self.into_the_west_wall(CORRIDOR_START, 50 * g.top_speed,
+                                                             10.0)
+        fastest = max(abs(m.twist.twist.linear.x) for m in run)
+        self.assertLessEqual(fastest, 1.01 * g.top_speed, "clamped to the wheel limit")
+        self.assertGreaterEqual(fastest, 0.99 * g.top_speed, "clamped, not stopped")
+        self.assert_front_at_wall(stopped, wall)
+        # On the spot: a spin rate 50 times what the wheels allow.
+        t0 = self.place(-1.5, -1.0, 0.0).header.stamp.to_sec()
+        self.drive(0.0, 50 * g.top_spin_rate, 3.0)
+        t1 = rospy.Time.now().to_sec()
+        self.stop_and_wait_at_rest()
+        run = self.between(self.truth, t0, t1)
+        fastest = max(abs(m.twist.twist.angular.z) for m in run)
+        self.assertLessEqual(fastest, 1.01 * g.top_spin_rate, "clamped spin")
+        self.assertGreaterEqual(fastest, 0.99 * g.top_spin_rate, "clamped, not stopped")
+        self.assertLess(max(math.hypot(pose_of(m)[0] + 1.5, pose_of(m)[1] + 1.0) for m in run),
+                        1e-6, "on the spot")
+        wheel = max(abs(v) for m in self.between(self.joints, t0, t1) for v in m.velocity)
+        self.assertLessEqual(wheel, g.max_wheel_speed * (1 + 1e-9), "wheels within the limit")
+
+    def test_10_teleport_moves_ground_truth_not_odometry(self):
         # The wheels must be at rest first, or odometry still moves while they spin down.
         self.cmd.publish(Twist())
         at_rest = self.odom.wait_for(
@@ -127,7 +297,7 @@ class WorldTest(unittest.TestCase):
         bad = self.teleport(Pose2D(float("nan"), 0.0, 0.0))
         self.assertFalse(bad.success)
 
-    def test_5_reset_returns_to_spawn(self):
+    def test_11_reset_returns_to_spawn(self):
         # The reset publishes one contacts message of its own; it may arrive after the
         # ground truth and odometry that follow it, so wait for it rather than take the latest.
         with self.contacts.cond:
@@ -141,16 +311,11 @@ class WorldTest(unittest.TestCase):
         self.assertEqual(self.contacts.msgs[n_before].collisions, 0,
                          "the reset clears the collision count")
 
-    def test_6_bad_world_exits_with_one_line(self):
-        binary = roslib.packages.find_node("whereami", "world")[0]
+    def test_12_bad_world_exits_with_one_line(self):
         missing = os.path.join(tempfile.mkdtemp(), "nope.yaml")
-        p = subprocess.run([binary, "_world:=" + missing, "__name:=bad_world"],
-                           stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                           universal_newlines=True, timeout=WALL_TIMEOUT)
-        self.assertEqual(p.returncode, 1)
-        lines = p.stderr.strip().splitlines()
-        self.assertEqual(len(lines), 1, p.stderr)
-        self.assertIn(missing, lines[0])
+        line = self.run_world_expecting_error(["_world:=" + missing])
+        self.assertIn(missing, line)
+        self.assertIn("cannot open", line)
 
 
 if __name__ == "__main__":
