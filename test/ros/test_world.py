@@ -13,6 +13,7 @@ import rospy
 import rostest
 import roslib.packages
 import tf2_ros
+import yaml
 from geometry_msgs.msg import Pose2D, Twist
 from nav_msgs.msg import OccupancyGrid, Odometry
 from sensor_msgs.msg import CameraInfo, Image, JointState, LaserScan
@@ -233,6 +234,69 @@ class WorldTest(unittest.TestCase):
         self.assertGreater(abs(moved[2]), 0.5, "the robot turned")
         self.assertLess(worst, 0.001, "odometry without noise equals ground truth to 1 mm")
         self.assertLess(worst_yaw, 0.001, "... and its yaw to 1 mrad")
+
+    def test_05_shipped_odometry_noise_stays_within_the_slip_model(self):
+        # The node in namespace `noisy` runs config/world.yaml as shipped and drives its
+        # ~script (straight ahead) from its spawn; the test only watches.
+        with open(os.path.join(PKG, "config", "world.yaml")) as f:
+            shipped = yaml.safe_load(f)["odom"]
+        ns = "noisy/world/"
+        sigma = rospy.get_param(ns + "odom/slip_stddev")
+        self.assertEqual(sigma, shipped["slip_stddev"], "the shipped slip noise")
+        self.assertGreater(sigma, 0.0)
+        for k in ("left_radius_error", "right_radius_error", "separation_error"):
+            # The bound below is for random slip alone; shipped systematic errors need another.
+            self.assertEqual(rospy.get_param(ns + "odom/" + k), 0.0, k)
+        script = rospy.get_param(ns + "script")
+        self.assertTrue(all(w == 0.0 for _, _, w in script), "a straight drive")
+        # Script, then cmd_timeout with the last command, then the wheels ramp down.
+        done = sum(d for d, _, _ in script) + rospy.get_param(ns + "cmd_timeout") + 3.0
+        truth = self.noisy_truth.wait_for(
+            lambda m: m[-1].header.stamp.to_sec() > done, "the end of the noisy script")
+        self.assertEqual((truth.twist.twist.linear.x, truth.twist.twist.angular.z), (0.0, 0.0))
+        odom = self.noisy_odom.wait_for(lambda m: m[-1].header.stamp >= truth.header.stamp,
+                                        "its odometry")
+        odom = next(m for m in reversed(self.noisy_odom.msgs)
+                    if m.header.stamp == truth.header.stamp)
+        joints = self.noisy_joints.wait_for(lambda m: m[-1].header.stamp >= truth.header.stamp,
+                                            "its joint states")
+        self.assertEqual(self.noisy_contacts.latest().collisions, 0, "a drive in free space")
+        spawn = tuple(rospy.get_param(ns + k) for k in ("x", "y", "yaw"))
+        rel = relative(spawn, pose_of(truth))  # ground truth in the odom frame (odom starts at 0)
+        length = rel[0]
+        self.assertGreater(length, 2.0, "the script drove")
+        self.assertLess(abs(rel[1]) + abs(rel[2]), 1e-6, "the true path is straight")
+        o = pose_of(odom)
+        err = (o[0] - rel[0], o[1] - rel[1], angle_diff(o[2], rel[2]))
+        # Bound from the slip model (src/sim/diff_drive.cpp, WheelOdometry::update): each
+        # encoder increment dphi gets N(0, sigma^2 |dphi|), independently per wheel and step,
+        # so a wheel's accumulated error after turning Phi radians forward is N(0, sigma^2 Phi),
+        # whatever the step size. With r the wheel radius, b the separation, along a straight
+        # path of length L (Phi = L / r for each wheel), to first order:
+        #   along track   ds = r (e_l + e_r) / 2       var = r^2 sigma^2 2 Phi / 4 = r sigma^2 L / 2
+        #   heading       dth(s) = r (e_r(s) - e_l(s)) / b, a random walk in the distance s:
+        #                 var dth(s) = r^2 sigma^2 (2 s / r) / b^2 = 2 r sigma^2 s / b^2;
+        #                 in general var dth = r^2 sigma^2 (Phi_l + Phi_r) / b^2
+        #   lateral       dy = int_0^L dth(s) ds, var = (2 r sigma^2 / b^2) int int min(s, t)
+        #                 = (2 r sigma^2 / b^2) L^3 / 3
+        # Each component must be within 4 standard deviations (two-sided 6e-5 each), and
+        # non-zero (without noise they agree to 1e-9; the seed is fixed, so the run is
+        # deterministic and this check cannot flicker).
+        r, b = self.geometry.wheel_radius, self.geometry.wheel_separation
+        phi_l, phi_r = joints.position
+        self.assertAlmostEqual(r * (phi_l + phi_r) / 2, length, delta=1e-3,
+                               msg="the wheels rolled the path")
+        sd_along = math.sqrt(r * sigma ** 2 * length / 2)
+        sd_yaw = r * sigma * math.sqrt(abs(phi_l) + abs(phi_r)) / b
+        sd_lateral = math.sqrt(2 * r * sigma ** 2 / b ** 2 * length ** 3 / 3)
+        rospy.loginfo("noisy drive of %.3f m: error along %.4f (sd %.4f) m, lateral %.4f "
+                      "(sd %.4f) m, yaw %.4f (sd %.4f) rad", length, err[0], sd_along, err[1],
+                      sd_lateral, err[2], sd_yaw)
+        self.assertLessEqual(abs(err[0]), 4 * sd_along, "along-track error")
+        self.assertLessEqual(abs(err[1]), 4 * sd_lateral, "lateral error")
+        self.assertLessEqual(abs(err[2]), 4 * sd_yaw, "yaw error")
+        self.assertGreater(math.hypot(err[0], err[1]), 1e-4, "the noise moved the odometry")
+        self.assertGreater(abs(err[2]), 1e-5, "the noise turned the odometry")
 
     def test_06_a_wall_stops_the_robot(self):
         # The west bay's barrier, driven into slowly; its face comes from the map.
