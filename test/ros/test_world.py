@@ -22,7 +22,7 @@ from whereami.msg import Contacts
 from whereami.srv import Teleport
 
 from sim_helpers import (WALL_TIMEOUT, Recorder, RobotGeometry, angle_diff, first_occupied_face,
-                         pose_of, relative, wait_sim_time)
+                         pose_of, quaternion_matrix, relative, wait_sim_time)
 
 DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data")
 PKG = roslib.packages.get_pkg_dir("whereami")
@@ -206,6 +206,101 @@ class WorldTest(unittest.TestCase):
         mean = sum(data) / float(len(data))
         var = sum((b - mean) ** 2 for b in data[::7]) / len(data[::7])
         self.assertGreater(math.sqrt(var), 10.0, "the camera image is not uniform")
+
+    def test_02_camera_info_matches_image_and_optical_frame(self):
+        info = self.info.wait_for(lambda m: len(m) > 0, "camera_info")
+        self.image.wait_for(lambda m: m and m[-1].header.stamp >= info.header.stamp,
+                            "an image as new as the camera_info")
+        with self.image.cond:
+            same = [m for m in self.image.msgs if m.header.stamp == info.header.stamp]
+        self.assertEqual(len(same), 1, "one image for each camera_info, with its stamp")
+        img = same[0]
+        self.assertEqual(img.encoding, "rgb8")
+        self.assertEqual(img.step, img.width * 3)
+        self.assertEqual(len(img.data), img.step * img.height)
+        self.assertEqual((info.width, info.height), (img.width, img.height))
+        self.assertEqual(info.header.frame_id, img.header.frame_id)
+        self.assertEqual(info.header.frame_id,
+                         rospy.get_param("world/camera_frame", "camera_optical_frame"))
+        k = info.K
+        fx, fy, cx, cy = k[0], k[4], k[2], k[5]
+        self.assertGreater(fx, 0.0)
+        self.assertAlmostEqual(fx, fy, delta=1e-9 * fx, msg="square pixels")
+        self.assertEqual((k[1], k[3], k[6], k[7], k[8]), (0.0, 0.0, 0.0, 0.0, 1.0), "no skew")
+        self.assertLessEqual(abs(cx - img.width / 2.0), 1.0, "cx at the centre")
+        self.assertLessEqual(abs(cy - img.height / 2.0), 1.0, "cy at the centre")
+        hfov = rospy.get_param("world/camera/hfov")
+        self.assertAlmostEqual(2 * math.atan(img.width / 2.0 / fx), hfov, delta=0.01 * hfov,
+                               msg="fx gives the configured horizontal field of view")
+        self.assertEqual(tuple(info.P), (fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0))
+        # REP 103 optical frame: z forward along the camera link's x axis, x right (-y of the
+        # camera link), y down (-z).
+        optical = info.header.frame_id
+        camera_link = self.geometry.parent_joint[optical].find("parent").get("link")
+        rot = {}
+        for frame in (optical, camera_link):
+            t = self.tf.lookup_transform("base_link", frame, rospy.Time(0),
+                                         rospy.Duration(WALL_TIMEOUT))
+            rot[frame] = quaternion_matrix(t.transform.rotation)
+        col = lambda m, i: tuple(m[r][i] for r in range(3))  # noqa: E731
+        for opt_axis, cam_axis, sign in ((2, 0, 1.0), (0, 1, -1.0), (1, 2, -1.0)):
+            a, b = col(rot[optical], opt_axis), col(rot[camera_link], cam_axis)
+            for p, q in zip(a, b):
+                self.assertAlmostEqual(p, sign * q, delta=1e-3,
+                                       msg="optical axis %d = %+d * %s axis %d"
+                                       % (opt_axis, sign, camera_link, cam_axis))
+
+    def test_03_camera_sees_a_landmark_where_camera_info_says(self):
+        # The red post, seen from 2 m with the robot turned 0.25 rad right of it: the image
+        # must show it where camera_info's K and the optical frame's tf project it.
+        world = yaml.safe_load(open(rospy.get_param("world/world")))
+        post = next(s for s in world["solids"] if s["name"] == "landmark_red")
+        px, py = post["at"][:2]
+        radius = post["cylinder"][0]
+        pose = (px + 2.0, py, math.pi - 0.25)
+        truth = self.place(*pose)
+        img = self.image.wait_for(lambda m: m[-1].header.stamp > truth.header.stamp,
+                                  "an image after the teleport")
+        info = self.info.wait_for(lambda m: m[-1].header.stamp >= img.header.stamp,
+                                  "its camera_info")
+        fx, fy, cx, cy = info.K[0], info.K[4], info.K[2], info.K[5]
+        t = self.tf.lookup_transform("base_footprint", img.header.frame_id, rospy.Time(0),
+                                     rospy.Duration(WALL_TIMEOUT)).transform
+        r_cam = quaternion_matrix(t.rotation)
+        c_cam = (t.translation.x, t.translation.y, t.translation.z)
+
+        def project(x, y, z):
+            """Map point -> pixel (u, v) and depth through the truth pose, the tf and K."""
+            bx, by, byaw = pose_of(truth)
+            dx, dy = x - bx, y - by
+            pb = (math.cos(byaw) * dx + math.sin(byaw) * dy,
+                  -math.sin(byaw) * dx + math.cos(byaw) * dy, z)
+            d = [pb[i] - c_cam[i] for i in range(3)]
+            pc = [sum(r_cam[i][k] * d[i] for i in range(3)) for k in range(3)]  # R^T d
+            self.assertGreater(pc[2], 0.0, "the post is in front of the camera")
+            return cx + fx * pc[0] / pc[2], cy + fy * pc[1] / pc[2], pc[2]
+
+        def red(u, v):
+            i = (int(round(v)) * img.width + int(round(u))) * 3
+            r, g, b = img.data[i], img.data[i + 1], img.data[i + 2]
+            return r > 80 and r > 3 * g and r > 3 * b
+
+        u_axis, v_camera, depth = project(px, py, c_cam[2])  # the post's axis, camera height
+        row = int(round(v_camera))
+        cols = [u for u in range(img.width) if red(u, row)]
+        self.assertTrue(cols, "the red post is in the image")
+        self.assertAlmostEqual(sum(cols) / float(len(cols)), u_axis, delta=3.0,
+                               msg="the post's centre column")
+        width = fx * 2 * radius / depth
+        self.assertAlmostEqual(len(cols), width, delta=max(3.0, 0.15 * width),
+                               msg="the post's width in pixels")
+        self.assertLess(u_axis, cx - 30, "turned right of the post, it appears left of centre")
+        # Up is up: the post's foot on the floor projects below the centre; red above it, floor
+        # below it.
+        _, v_foot, _ = project(px, py, 0.0)
+        self.assertGreater(v_foot, cy + 5)
+        self.assertTrue(red(u_axis, v_foot - 4), "the post above its foot")
+        self.assertFalse(red(u_axis, v_foot + 4), "the floor below the post's foot")
 
     def test_04_noise_free_odometry_follows_ground_truth(self):
         start_truth = self.place(-1.5, -1.0, 0.0)
