@@ -438,6 +438,48 @@ class WorldTest(unittest.TestCase):
         wheel = max(abs(v) for m in self.between(self.joints, t0, t1) for v in m.velocity)
         self.assertLessEqual(wheel, g.max_wheel_speed * (1 + 1e-9), "wheels within the limit")
 
+    def test_09_non_finite_cmd_vel_is_ignored(self):
+        # The node drops a non-finite cmd_vel (docs/world.md): the previous command stays, and
+        # since a dropped message is no command, the cmd_timeout then stops the wheels although
+        # non-finite messages keep coming.
+        timeout = rospy.get_param("world/cmd_timeout")
+        self.assertGreater(timeout, 0.2)
+        t_begin = self.place(-1.5, -1.0, 0.0).header.stamp.to_sec()
+        t_valid = self.drive(0.3, 0.0, 1.0, stop=False)  # reaches 0.3 m/s within 0.3 s
+        nan, inf = float("nan"), float("inf")
+        bad = [(nan, 0.0), (inf, 0.0), (0.3, nan), (-inf, inf), (nan, nan), (0.0, -inf)]
+        i, t_stop = 0, None
+        while True:
+            now = rospy.Time.now().to_sec()
+            if t_stop is not None and now >= t_stop + 1.0:
+                break  # non-finite commands for 1 s of sim time after the stop
+            self.assertLess(now, t_valid + timeout + 5.0, "the robot did not stop")
+            t = Twist()
+            t.linear.x, t.angular.z = bad[i % len(bad)]
+            self.cmd.publish(t)
+            i += 1
+            last = self.truth.latest()
+            if t_stop is None and last.twist.twist.linear.x == 0.0:
+                t_stop = last.header.stamp.to_sec()
+            wait_sim_time(now + 0.05)
+        t_end = rospy.Time.now().to_sec()
+        self.truth.wait_for(lambda m: m[-1].header.stamp.to_sec() >= t_end, "truth to the end")
+        self.odom.wait_for(lambda m: m[-1].header.stamp.to_sec() >= t_end, "odom to the end")
+        for rec in (self.truth, self.odom):
+            msgs = self.between(rec, t_begin, t_end)
+            self.assertGreater(len(msgs), 100)
+            self.assertTrue(all(finite_odometry(m) for m in msgs), "all finite on " + rec.sub.name)
+        # The world received the last finite command at its sim time >= t_valid, so the
+        # wheels keep 0.3 m/s until t_valid + timeout at least.
+        kept = [m.twist.twist.linear.x for m in self.between(self.truth, t_valid + 0.05,
+                                                             t_valid + timeout - 0.05)]
+        self.assertGreater(len(kept), 5)
+        for v in kept:
+            self.assertAlmostEqual(v, 0.3, delta=1e-3, msg="the previous command stays")
+        for m in self.between(self.truth, t_stop, t_end):
+            self.assertEqual((m.twist.twist.linear.x, m.twist.twist.angular.z), (0.0, 0.0),
+                             "stopped, and stays stopped under non-finite commands")
+
     def test_10_teleport_moves_ground_truth_not_odometry(self):
         # The wheels must be at rest first, or odometry still moves while they spin down.
         self.cmd.publish(Twist())
@@ -475,6 +517,26 @@ class WorldTest(unittest.TestCase):
         line = self.run_world_expecting_error(["_world:=" + missing])
         self.assertIn(missing, line)
         self.assertIn("cannot open", line)
+
+    def test_13_broken_urdf_exits_with_one_line(self):
+        with open(os.path.join(DATA, "broken.urdf")) as f:
+            rospy.set_param("/bad_urdf/robot_description", f.read())
+        line = self.run_world_expecting_error(["_world:=" + rospy.get_param("world/world")],
+                                              ns="bad_urdf")
+        self.assertIn("robot_description", line)
+        self.assertIn("URDF does not parse", line)
+
+    def test_14_broken_map_exits_with_one_line(self):
+        # A world file whose map is missing: the line names the map file it looked for.
+        line = self.run_world_expecting_error(
+            ["_world:=" + os.path.join(DATA, "world_missing_map.yaml")])
+        self.assertIn(os.path.join(DATA, "no_such_map.yaml"), line)
+        self.assertIn("cannot open", line)
+        # A map_server YAML without its resolution, given as the world.
+        broken = os.path.join(DATA, "map_no_resolution.yaml")
+        line = self.run_world_expecting_error(["_world:=" + broken])
+        self.assertIn(broken, line)
+        self.assertIn("'resolution'", line)
 
 
 if __name__ == "__main__":
