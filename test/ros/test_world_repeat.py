@@ -1,6 +1,8 @@
 #!/usr/bin/python3
-"""Same seed twice gives the same ground-truth trajectory and the same noisy odometry; another
-seed gives other noise (see world_repeat.test)."""
+"""Repeatability of the world node (see world_repeat.test): the same seed twice gives the
+same run bit for bit - ground truth, noisy odometry and noisy scans - and another seed gives
+other noise on the same ground truth, so the seed is what the noise depends on."""
+import struct
 import sys
 import threading
 import unittest
@@ -8,52 +10,103 @@ import unittest
 import rospy
 import rostest
 from nav_msgs.msg import Odometry
+from sensor_msgs.msg import LaserScan
 
 TIMEOUT = 60.0
 SCRIPT_END = 10.0  # s of sim time the script lasts
 
 
+def odometry_key(msg):
+    p, t = msg.pose.pose, msg.twist.twist
+    return (p.position.x, p.position.y, p.orientation.z, p.orientation.w, t.linear.x,
+            t.angular.z)
+
+
+def scan_key(msg):
+    # The ranges' bytes: bit-identical comparison, NaN and inf included.
+    return struct.pack("<%df" % len(msg.ranges), *msg.ranges)
+
+
 class Stream:
-    def __init__(self, topic):
+    """Messages of one topic by stamp (ns), reduced by `key`."""
+
+    def __init__(self, topic, cls, key):
         self.by_stamp = {}
+        self.key = key
         self.cond = threading.Condition()
-        self.sub = rospy.Subscriber(topic, Odometry, self.cb, queue_size=100000)
+        self.sub = rospy.Subscriber(topic, cls, self.cb, queue_size=100000)
 
     def cb(self, msg):
         with self.cond:
-            p = msg.pose.pose
-            self.by_stamp[msg.header.stamp.to_nsec()] = (p.position.x, p.position.y,
-                                                        p.orientation.z, p.orientation.w)
+            self.by_stamp[msg.header.stamp.to_nsec()] = self.key(msg)
             self.cond.notify_all()
 
-    def wait_until(self, t):
+    def wait_until(self, t, count):
+        """Until the stream reached sim time t and holds at least `count` messages (the test
+        may subscribe after the script is over: the noise goes on at rest)."""
         with self.cond:
             ok = self.cond.wait_for(
-                lambda: self.by_stamp and max(self.by_stamp) >= int(t * 1e9), TIMEOUT)
-        assert ok, "%s did not reach %.1f s of sim time" % (self.sub.name, t)
+                lambda: len(self.by_stamp) >= count and max(self.by_stamp) >= int(t * 1e9),
+                TIMEOUT)
+        assert ok, "%s did not reach %.1f s of sim time and %d messages" % (
+            self.sub.name, t, count)
+
+
+def common(streams):
+    stamps = set(streams[0].by_stamp)
+    for s in streams[1:]:
+        stamps &= set(s.by_stamp)
+    return sorted(stamps)
 
 
 class RepeatTest(unittest.TestCase):
-    def test_same_seed_same_run(self):
+    @classmethod
+    def setUpClass(cls):
         rospy.init_node("test_world_repeat")
-        streams = {k: (Stream("/%s/ground_truth" % k), Stream("/%s/odom" % k)) for k in "abc"}
-        for truth, odom in streams.values():
-            truth.wait_until(SCRIPT_END + 1.0)
-            odom.wait_until(SCRIPT_END + 1.0)
-        (ta, oa), (tb, ob), (tc, oc) = streams["a"], streams["b"], streams["c"]
-        common = sorted(set(ta.by_stamp) & set(tb.by_stamp))
-        self.assertGreater(len(common), 200)
-        moved = False
-        for s in common:
-            self.assertEqual(ta.by_stamp[s], tb.by_stamp[s], "ground truth differs at %d ns" % s)
-            moved = moved or abs(ta.by_stamp[s][0]) > 0.5
-        self.assertTrue(moved, "the script drove the robot")
-        common_odom = sorted(set(oa.by_stamp) & set(ob.by_stamp) & set(oc.by_stamp))
-        self.assertGreater(len(common_odom), 200)
-        for s in common_odom:
-            self.assertEqual(oa.by_stamp[s], ob.by_stamp[s], "odometry differs at %d ns" % s)
-        last = common_odom[-1]
-        self.assertNotEqual(oa.by_stamp[last], oc.by_stamp[last], "another seed, other noise")
+        cls.truth = {k: Stream("/%s/ground_truth" % k, Odometry, odometry_key) for k in "abc"}
+        cls.odom = {k: Stream("/%s/odom" % k, Odometry, odometry_key) for k in "abc"}
+        cls.scan = {k: Stream("/%s/scan" % k, LaserScan, scan_key) for k in "abc"}
+        # 50 Hz odometry and ground truth, 10 Hz scans: 6 s of sim time at least.
+        for group, count in ((cls.truth, 300), (cls.odom, 300), (cls.scan, 60)):
+            for s in group.values():
+                s.wait_until(SCRIPT_END + 1.0, count)
+
+    def test_1_same_seed_same_ground_truth(self):
+        a, b = self.truth["a"], self.truth["b"]
+        stamps = common([a, b])
+        self.assertGreater(len(stamps), 200)
+        for s in stamps:
+            self.assertEqual(a.by_stamp[s], b.by_stamp[s], "ground truth differs at %d ns" % s)
+        self.assertTrue(any(abs(a.by_stamp[s][0]) > 0.5 for s in stamps),
+                        "the script drove the robot")
+
+    def test_2_same_seed_same_odometry_other_seed_other_odometry(self):
+        a, b, c = self.odom["a"], self.odom["b"], self.odom["c"]
+        stamps = common([a, b, c])
+        self.assertGreater(len(stamps), 200)
+        for s in stamps:
+            self.assertEqual(a.by_stamp[s], b.by_stamp[s], "odometry differs at %d ns" % s)
+        last = stamps[-1]
+        self.assertNotEqual(a.by_stamp[last], c.by_stamp[last], "another seed, other noise")
+
+    def test_3_same_seed_same_scans_other_seed_other_scans(self):
+        a, b, c = self.scan["a"], self.scan["b"], self.scan["c"]
+        stamps = common([a, b, c])
+        self.assertGreater(len(stamps), 50)
+        for s in stamps:
+            self.assertEqual(a.by_stamp[s], b.by_stamp[s], "scan differs at %d ns" % s)
+        # Every scan has hundreds of beams with 1 cm noise: another seed changes all of them.
+        same = [s for s in stamps if a.by_stamp[s] == c.by_stamp[s]]
+        self.assertEqual(same, [], "another seed gave the same scan")
+
+    def test_4_other_seed_same_ground_truth(self):
+        # The seed feeds the sensors' noise only, never the physics of an open-loop script:
+        # so the differences in tests 2 and 3 come from the seed, not from another path.
+        a, c = self.truth["a"], self.truth["c"]
+        stamps = common([a, c])
+        self.assertGreater(len(stamps), 200)
+        for s in stamps:
+            self.assertEqual(a.by_stamp[s], c.by_stamp[s], "ground truth differs at %d ns" % s)
 
 
 if __name__ == "__main__":
