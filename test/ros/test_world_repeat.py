@@ -27,35 +27,29 @@ def scan_key(msg):
     return struct.pack("<%df" % len(msg.ranges), *msg.ranges)
 
 
+# One condition for every stream, so the test can wait on what they hold together.
+COND = threading.Condition()
+
+
 class Stream:
     """Messages of one topic by stamp (ns), reduced by `key`."""
 
     def __init__(self, topic, cls, key):
         self.by_stamp = {}
         self.key = key
-        self.cond = threading.Condition()
         self.sub = rospy.Subscriber(topic, cls, self.cb, queue_size=100000)
 
     def cb(self, msg):
-        with self.cond:
+        with COND:
             self.by_stamp[msg.header.stamp.to_nsec()] = self.key(msg)
-            self.cond.notify_all()
-
-    def wait_until(self, t, count):
-        """Until the stream reached sim time t and holds at least `count` messages (the test
-        may subscribe after the script is over: the noise goes on at rest)."""
-        with self.cond:
-            ok = self.cond.wait_for(
-                lambda: len(self.by_stamp) >= count and max(self.by_stamp) >= int(t * 1e9),
-                TIMEOUT)
-        assert ok, "%s did not reach %.1f s of sim time and %d messages" % (
-            self.sub.name, t, count)
+            COND.notify_all()
 
 
 def common(streams):
-    stamps = set(streams[0].by_stamp)
-    for s in streams[1:]:
-        stamps &= set(s.by_stamp)
+    with COND:
+        stamps = set(streams[0].by_stamp)
+        for s in streams[1:]:
+            stamps &= set(s.by_stamp)
     return sorted(stamps)
 
 
@@ -66,10 +60,25 @@ class RepeatTest(unittest.TestCase):
         cls.truth = {k: Stream("/%s/ground_truth" % k, Odometry, odometry_key) for k in "abc"}
         cls.odom = {k: Stream("/%s/odom" % k, Odometry, odometry_key) for k in "abc"}
         cls.scan = {k: Stream("/%s/scan" % k, LaserScan, scan_key) for k in "abc"}
-        # 50 Hz odometry and ground truth, 10 Hz scans: 6 s of sim time at least.
-        for group, count in ((cls.truth, 300), (cls.odom, 300), (cls.scan, 60)):
-            for s in group.values():
-                s.wait_until(SCRIPT_END + 1.0, count)
+        # The worlds started at different wall times, so each is at another sim time when the
+        # test subscribes: wait until the stamps they all published (each one's own sim time)
+        # overlap for 6 s of sim time (50 Hz odometry and ground truth, 10 Hz scans) past the
+        # script's end. The test may come after the script: the noise goes on at rest.
+        end = int((SCRIPT_END + 1.0) * 1e9)
+
+        def enough():
+            for group, count in ((cls.truth, 300), (cls.odom, 300), (cls.scan, 60)):
+                stamps = common(list(group.values()))
+                if len(stamps) < count or stamps[-1] < end:
+                    return False
+            return True
+        with COND:
+            ok = COND.wait_for(enough, TIMEOUT)
+        assert ok, "the three worlds' streams did not overlap enough in %.0f s" % TIMEOUT
+        # Stop recording, so every test compares the same messages.
+        for group in (cls.truth, cls.odom, cls.scan):
+            for stream in group.values():
+                stream.sub.unregister()
 
     def test_1_same_seed_same_ground_truth(self):
         a, b = self.truth["a"], self.truth["b"]
