@@ -200,7 +200,8 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/ros/map_server.test)
   add_rostest(test/ros/world.test ARGS robot:=benchmark)
   add_rostest(test/ros/world.test ARGS robot:=alternative)
-  add_rostest(test/ros/world_repeat.test)
+  add_rostest(test/ros/world_repeat.test ARGS robot:=benchmark)
+  add_rostest(test/ros/world_repeat.test ARGS robot:=alternative)
   # The office's ten corridor-to-corridor kidnappings recover in 9-10 of 10 from run to run
   # (about 97 % per trial, so below the 9/10 bar in some 3 % of runs): a gate that fails by
   # chance is not a test, so that set runs by hand (docs/mcl.md, "Known gaps"); the office's
