@@ -62,7 +62,9 @@ Physics::Physics(const Scene& scene, const RobotModel& robot, const PhysicsParam
     obj->setFriction(params.wall_friction);
     obj->setRestitution(0.0);
     obj->setUserIndex(static_cast<int>(i));
-    w.addCollisionObject(obj.get(), kStaticGroup, kRobotGroup | btBroadphaseProxy::AllFilter);
+    // Statics collide with the robot only: the merged map boxes touch one another, and Bullet
+    // would otherwise run box-box collisions between all of them in every step.
+    w.addCollisionObject(obj.get(), kStaticGroup, kRobotGroup);
     impl_->static_names.push_back(s.name);
     impl_->shapes.push_back(std::move(shape));
     impl_->statics.push_back(std::move(obj));
