@@ -4,7 +4,9 @@
 
 #include <btBulletDynamicsCommon.h>
 
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <vector>
 
 namespace whereami::sim {
@@ -38,10 +40,32 @@ struct Physics::Impl {
     if (robot) world.removeRigidBody(robot.get());
     for (auto& o : statics) world.removeCollisionObject(o.get());
   }
+
+  /// Whether a static solid's bounding box comes within `distance` of the robot's.
+  bool nearStatic(double distance) {
+    btVector3 lo, hi;
+    robot->getCollisionShape()->getAabb(robot->getWorldTransform(), lo, hi);
+    const btVector3 grow(distance, distance, distance);
+    struct AnyStatic : btBroadphaseAabbCallback {
+      bool found = false;
+      bool process(const btBroadphaseProxy* proxy) override {
+        found = found || (proxy->m_collisionFilterGroup & kStaticGroup) != 0;
+        return !found;
+      }
+    } cb;
+    broadphase.aabbTest(lo - grow, hi + grow, cb);
+    return cb.found;
+  }
 };
+
+void validate(const PhysicsParams& p) {
+  if (!(p.max_step_travel > 0.0 && p.max_step_travel <= 0.01))
+    throw std::invalid_argument("physics max_step_travel must be in (0, 0.01] m");
+}
 
 Physics::Physics(const Scene& scene, const RobotModel& robot, const PhysicsParams& params)
     : impl_(std::make_unique<Impl>()), axle_in_base_(robot.axle_centre_in_base), params_(params) {
+  validate(params_);
   auto& w = impl_->world;
   w.setGravity(btVector3(0, 0, 0));
   w.getSolverInfo().m_splitImpulse = 1;  // push out of penetration without adding energy
@@ -86,6 +110,10 @@ Physics::Physics(const Scene& scene, const RobotModel& robot, const PhysicsParam
         break;
     }
     if (part.type != CollisionPart::Type::kSphere) shape->setMargin(params.collision_margin);
+    // A bounding sphere of the part (box and cylinder: half the diagonal of their extents).
+    const double radius =
+        part.type == CollisionPart::Type::kSphere ? part.size.x() / 2 : part.size.norm() / 2;
+    reach_ = std::max(reach_, part.pose_in_base.translation().norm() + radius);
     impl_->robot_shape->addChildShape(toBt(part.pose_in_base), shape.get());
     impl_->shapes.push_back(std::move(shape));
   }
@@ -133,6 +161,19 @@ Eigen::Vector3d Physics::velocity() const {
 }
 
 void Physics::step(double v, double w, double dt) {
+  in_contact_ = false;
+  contact_with_.clear();
+  // The fastest point of the body moves at most |v_origin| + |w| reach (see subStep).
+  const double v_origin = std::hypot(v + w * axle_in_base_.y(), w * axle_in_base_.x());
+  const double travel = (v_origin + std::abs(w) * reach_) * dt;
+  int n = 1;
+  if (travel > params_.max_step_travel && impl_->nearStatic(travel)) {
+    n = static_cast<int>(std::ceil(travel / params_.max_step_travel));
+  }
+  for (int i = 0; i < n; ++i) subStep(v, w, dt / n);
+}
+
+void Physics::subStep(double v, double w, double dt) {
   const geometry::Pose2 p = pose();
   // Velocity of the base origin for a body turning about the axle centre a:
   // v_origin = v_axle + w z x (origin - a), in the body frame.
@@ -145,9 +186,11 @@ void Physics::step(double v, double w, double dt) {
   body.setLinearVelocity(btVector3(c * vx_body - s * vy_body, s * vx_body + c * vy_body, 0));
   body.setAngularVelocity(btVector3(0, 0, w));
   impl_->world.stepSimulation(dt, 0);
+  updateContact();
+}
 
-  in_contact_ = false;
-  contact_with_.clear();
+void Physics::updateContact() {
+  if (in_contact_) return;  // the first contact of the step names the solid
   auto& d = impl_->dispatcher;
   for (int i = 0; i < d.getNumManifolds(); ++i) {
     const btPersistentManifold* m = d.getManifoldByIndexInternal(i);

@@ -34,6 +34,7 @@ void validate(const SimulatorParams& p) {
   if (!(p.odometry.slip_stddev >= 0.0))
     throw std::invalid_argument("odometry slip_stddev must be >= 0");
   validate(p.laser);
+  validate(p.physics);
 }
 
 Simulator::Simulator(const Scene& scene, const RobotModel& robot, const SimulatorParams& params,

@@ -1,6 +1,10 @@
 // Bullet physics: rays hit what reaches their height, walls stop the robot.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
 #include "sim_fixtures.hpp"
 #include "whereami/sim/physics.hpp"
 
@@ -73,4 +77,20 @@ TEST(Physics, WallStopsTheRobot) {
     front = std::max(front, part.pose_in_base.translation().x() + part.size.x() / 2);
   EXPECT_NEAR(p.pose().x, 2.0 - front, 0.01);
   EXPECT_NEAR(p.pose().y, 0.0, 0.01);
+}
+
+TEST(Physics, RejectsASubStepTravelOutsideItsRange) {
+  for (const double travel : {0.0, -0.001, 0.02, std::nan("")}) {
+    PhysicsParams params;
+    params.max_step_travel = travel;
+    try {
+      Physics p(wallAtTwo(), shippedRobot("benchmark"), params);
+      ADD_FAILURE() << "accepted max_step_travel " << travel;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("max_step_travel"), std::string::npos) << e.what();
+    }
+  }
+  PhysicsParams params;
+  params.max_step_travel = 0.01;  // the upper end is allowed
+  EXPECT_NO_THROW(Physics(wallAtTwo(), shippedRobot("benchmark"), params));
 }

@@ -1,11 +1,14 @@
 // The simulation loop: odometry vs ground truth, repeatability, teleport, collisions, laser.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "sim_fixtures.hpp"
 #include "whereami/sim/simulator.hpp"
+#include "whereami/sim/world.hpp"
 
 using namespace whereami::sim;
 using whereami::geometry::Pose2;
@@ -240,4 +243,197 @@ TEST(Simulator, InvalidParametersAreRejected) {
   p = SimulatorParams{};
   p.laser.range_max = 0.05;
   EXPECT_THROW(validate(p), std::invalid_argument);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Collisions at top speed: no tunnelling, no overshoot, no bounce, no spin.
+// ---------------------------------------------------------------------------------------------
+namespace {
+
+/// The largest map-frame x any point of the robot's collision geometry reaches at `pose`
+/// (boxes and cylinders through their 8 corners, exact for the shipped robots' parts).
+double maxX(const RobotModel& robot, const Pose2& pose) {
+  const Eigen::Isometry3d base = Eigen::Translation3d(pose.x, pose.y, 0.0) *
+                                 Eigen::AngleAxisd(pose.yaw, Eigen::Vector3d::UnitZ());
+  double best = -1e9;
+  for (const auto& part : robot.collision) {
+    const Eigen::Isometry3d t = base * part.pose_in_base;
+    const Eigen::Vector3d half = part.size / 2;
+    if (part.type == CollisionPart::Type::kSphere) {
+      best = std::max(best, t.translation().x() + half.x());
+      continue;
+    }
+    for (int k = 0; k < 8; ++k) {
+      const Eigen::Vector3d corner((k & 1 ? 1 : -1) * half.x(), (k & 2 ? 1 : -1) * half.y(),
+                                   (k & 4 ? 1 : -1) * half.z());
+      best = std::max(best, (t * corner).x());
+    }
+  }
+  return best;
+}
+
+/// A wall one map cell (0.05 m) thick as the map extrusion builds it: near face at x = 2.
+Scene mapWallAtTwo() {
+  using whereami::map::OccupancyGrid;
+  OccupancyGrid grid(200, 80, 0.05, Pose2{-5.0, -2.0, 0.0}, OccupancyGrid::kFree);
+  for (int cy = 0; cy < grid.height(); ++cy) grid.at(140, cy) = OccupancyGrid::kOccupied;
+  Scene s;
+  s.solids = extrudeOccupied(grid, 1.0, Colour{});
+  return s;
+}
+
+/// A solid plate 1 cm thick: near face at x = 2.
+Scene plateAtTwo() {
+  Scene s;
+  s.solids.push_back(box("plate", 2.005, 0.0, 0.01, 4.0, 1.0));
+  return s;
+}
+
+constexpr double kFace = 2.0;  // the near face of both
+
+double topSpeed(const RobotModel& robot) { return robot.max_wheel_speed * robot.wheel_radius; }
+
+SimulatorParams atRate(double physics_rate) {
+  SimulatorParams p = quiet();
+  p.physics_rate = physics_rate;
+  return p;
+}
+
+struct Impact {
+  bool touched = false;
+  double speed_at_contact = 0.0;  ///< m/s, true body speed the step before the first contact
+  double max_beyond = -1e9;       ///< m, furthest the robot ever got past the face (> 0: beyond)
+  double final_gap = 0.0;         ///< m, face - front at the end
+  double bounce = 0.0;            ///< m, largest step back from the furthest front after contact
+  double max_yaw = 0.0;           ///< rad, largest |yaw| (it started at 0)
+  double max_y = 0.0;             ///< m, largest sideways drift (it started at 0)
+};
+
+/// Drive the robot at +x, commanding its top speed (the URDF's wheel speed limit), from its
+/// front `run_up` m short of the face (3 m: enough to reach top speed at the default 1 m/s^2),
+/// and keep pushing for 1.5 s after the first contact.
+Impact hitAtTopSpeed(const Scene& scene, const RobotModel& robot, double physics_rate,
+                     double run_up) {
+  Simulator sim(scene, robot, atRate(physics_rate),
+                Pose2{kFace - run_up - maxX(robot, Pose2{}), 0.0, 0.0});
+  Impact r;
+  double furthest = -1e9, contact_time = -1.0;
+  while (sim.time() < 8.0 && (contact_time < 0.0 || sim.time() < contact_time + 1.5)) {
+    sim.command(topSpeed(robot), 0.0);
+    double v, w;
+    sim.trueTwist(&v, &w);
+    sim.step();
+    const Pose2 q = sim.truePose();
+    const double front = maxX(robot, q);
+    if (sim.inContact() && !r.touched) {
+      r.touched = true;
+      r.speed_at_contact = v;
+      contact_time = sim.time();
+    }
+    r.max_beyond = std::max(r.max_beyond, front - kFace);
+    if (r.touched) {
+      furthest = std::max(furthest, front);
+      r.bounce = std::max(r.bounce, furthest - front);
+    }
+    r.max_yaw = std::max(r.max_yaw, std::abs(q.yaw));
+    r.max_y = std::max(r.max_y, std::abs(q.y));
+    r.final_gap = kFace - front;
+  }
+  return r;
+}
+
+}  // namespace
+
+// Head-on at top speed into a wall one map cell thick and into a 1 cm plate, at the default
+// and at the lowest allowed physics rate. Bullet's contacts are discrete: a robot that moves
+// 4 cm per step (2 m/s at 50 Hz) would sink that deep, or put its camera through the plate.
+// The run-up is varied over one 50 Hz step so the last step before the face falls anywhere.
+TEST(Simulator, TopSpeedIntoThinSolidsStopsAtTheFaceWithoutBounceOrTurn) {
+  struct Obstacle {
+    std::string what;
+    Scene scene;
+    double thickness;
+  };
+  const std::vector<Obstacle> obstacles = {{"map wall", mapWallAtTwo(), 0.05},
+                                           {"plate", plateAtTwo(), 0.01}};
+  for (const auto& o : obstacles) {  // the obstacles are where and as thick as said
+    const Physics probe(o.scene, shippedRobot("benchmark"));
+    EXPECT_NEAR(probe.rayCast({0, 0, 0.1}, {10, 0, 0.1}) * 10, kFace, 1e-9) << o.what;
+    EXPECT_NEAR(10 - probe.rayCast({10, 0, 0.1}, {0, 0, 0.1}) * 10, kFace + o.thickness, 1e-9)
+        << o.what;
+  }
+  const double travel = PhysicsParams{}.max_step_travel;  // the deepest a contact may start
+  for (const std::string name : {"benchmark", "alternative"}) {
+    const RobotModel robot = shippedRobot(name);
+    for (const auto& o : obstacles) {
+      for (const double rate : {SimulatorParams{}.physics_rate, 50.0}) {
+        for (int k = 0; k < 8; ++k) {
+          SCOPED_TRACE(name + " into the " + o.what + " at " + std::to_string(rate) +
+                       " Hz, run-up offset " + std::to_string(k * 5) + " mm");
+          const Impact r = hitAtTopSpeed(o.scene, robot, rate, 3.0 + k * 0.005);
+          ASSERT_TRUE(r.touched);
+          EXPECT_NEAR(r.speed_at_contact, topSpeed(robot), 1e-9) << "not at top speed";
+          // (a) it stops at the face: never further past it than one sub-step's travel...
+          EXPECT_LE(r.max_beyond, travel + 1e-9) << "got past the face";
+          // ... and ends within 1 cm in front of it, pushing.
+          EXPECT_LE(r.final_gap, 0.01) << "stopped short";
+          EXPECT_GE(r.final_gap, -travel) << "ended past the face";
+          // (b) no bounce back, no turn, no sideways drift from a head-on hit.
+          EXPECT_LE(r.bounce, 0.01);
+          EXPECT_LT(r.max_yaw, 0.01);
+          EXPECT_LT(r.max_y, 0.01);
+        }
+      }
+    }
+  }
+}
+
+// Spinning on the spot at the top yaw rate (both wheels at their limit, opposite ways) with a
+// flank 2 cm from the plate: the front sweeps 10+ cm per 50 Hz step, and must not cross it.
+TEST(Simulator, TopYawRateNextToAPlateDoesNotPassThroughIt) {
+  const double travel = PhysicsParams{}.max_step_travel;
+  for (const std::string name : {"benchmark", "alternative"}) {
+    const RobotModel robot = shippedRobot(name);
+    for (const double rate : {SimulatorParams{}.physics_rate, 50.0}) {
+      SCOPED_TRACE(name + " at " + std::to_string(rate) + " Hz");
+      const Pose2 flank_on{0.0, 0.0, -M_PI / 2};
+      Simulator sim(plateAtTwo(), robot, atRate(rate),
+                    Pose2{kFace - 0.02 - maxX(robot, flank_on), 0.0, flank_on.yaw});
+      double worst = -1e9;
+      bool touched = false;
+      while (sim.time() < 3.0) {
+        sim.command(0.0, 100.0);  // clamped to the wheel speed limit
+        sim.step();
+        worst = std::max(worst, maxX(robot, sim.truePose()) - kFace);
+        touched = touched || sim.inContact();
+      }
+      EXPECT_TRUE(sim.lastCommandClamped());
+      EXPECT_TRUE(touched);
+      EXPECT_LE(worst, travel + 1e-9) << "a corner got past the face";
+    }
+  }
+}
+
+// At top speed into the plate at 30 degrees: the leading corner hits first, the robot slews
+// and scrapes along; nothing of it may cross the plate.
+TEST(Simulator, TopSpeedAtAnAngleIntoAPlateDoesNotPassThroughIt) {
+  const double travel = PhysicsParams{}.max_step_travel;
+  for (const std::string name : {"benchmark", "alternative"}) {
+    const RobotModel robot = shippedRobot(name);
+    for (const double rate : {SimulatorParams{}.physics_rate, 50.0}) {
+      SCOPED_TRACE(name + " at " + std::to_string(rate) + " Hz");
+      const Pose2 start{0.0, -1.5, M_PI / 6};
+      Simulator sim(plateAtTwo(), robot, atRate(rate), start);
+      double worst = -1e9;
+      bool touched = false;
+      while (sim.time() < 5.0) {
+        sim.command(topSpeed(robot), 0.0);
+        sim.step();
+        worst = std::max(worst, maxX(robot, sim.truePose()) - kFace);
+        touched = touched || sim.inContact();
+      }
+      EXPECT_TRUE(touched);
+      EXPECT_LE(worst, travel + 1e-9) << "a corner got past the face";
+    }
+  }
 }
