@@ -15,6 +15,10 @@ namespace {
 constexpr int kStaticGroup = 1 << 1;
 constexpr int kRobotGroup = 1 << 2;
 
+btTransform planar(const geometry::Pose2& p) {
+  return btTransform(btQuaternion(btVector3(0, 0, 1), p.yaw), btVector3(p.x, p.y, 0));
+}
+
 btTransform toBt(const Eigen::Isometry3d& t) {
   const Eigen::Quaterniond q(t.rotation());
   return btTransform(btQuaternion(q.x(), q.y(), q.z(), q.w()),
@@ -136,7 +140,7 @@ Physics::Physics(const Scene& scene, const RobotModel& robot, const PhysicsParam
 Physics::~Physics() = default;
 
 void Physics::setPose(const geometry::Pose2& p) {
-  btTransform t(btQuaternion(btVector3(0, 0, 1), p.yaw), btVector3(p.x, p.y, 0));
+  const btTransform t = planar(p);
   auto& body = *impl_->robot;
   body.setWorldTransform(t);
   body.setInterpolationWorldTransform(t);
@@ -209,6 +213,36 @@ void Physics::updateContact() {
     }
     if (in_contact_) break;
   }
+}
+
+std::optional<std::string> Physics::overlap(const geometry::Pose2& p) const {
+  // A stand-in for the robot (same shape, at `p`), tested against the statics only.
+  btCollisionObject probe;
+  probe.setCollisionShape(impl_->robot_shape.get());
+  probe.setWorldTransform(planar(p));
+  struct FirstOverlap : btCollisionWorld::ContactResultCallback {
+    const btCollisionObject* probe = nullptr;
+    double depth = 0.0;
+    const btCollisionObject* solid = nullptr;
+    btScalar addSingleResult(btManifoldPoint& cp, const btCollisionObjectWrapper* a, int, int,
+                             const btCollisionObjectWrapper* b, int, int) override {
+      if (!solid && cp.getDistance() < -depth) {
+        solid =
+            a->getCollisionObject() == probe ? b->getCollisionObject() : a->getCollisionObject();
+      }
+      return 0;
+    }
+  } cb;
+  cb.probe = &probe;
+  cb.depth = params_.max_step_travel;
+  cb.m_collisionFilterGroup = kRobotGroup;
+  cb.m_collisionFilterMask = kStaticGroup;
+  impl_->world.contactTest(&probe, cb);
+  if (!cb.solid) return std::nullopt;
+  const int idx = cb.solid->getUserIndex();
+  if (idx >= 0 && idx < static_cast<int>(impl_->static_names.size()))
+    return impl_->static_names[idx];
+  return std::string();
 }
 
 double Physics::rayCast(const Eigen::Vector3d& from, const Eigen::Vector3d& to) const {

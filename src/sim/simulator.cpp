@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 namespace whereami::sim {
@@ -114,10 +115,23 @@ Eigen::Isometry3d Simulator::cameraInMap() const {
   return planar(physics_.pose()) * robot_.camera_in_base;
 }
 
-void Simulator::teleport(const geometry::Pose2& pose) {
+bool Simulator::teleport(const geometry::Pose2& pose, std::string* why) {
+  const auto refuse = [why](const std::string& reason) {
+    if (why) *why = reason;
+    return false;
+  };
+  if (!std::isfinite(pose.x) || !std::isfinite(pose.y) || !std::isfinite(pose.yaw))
+    return refuse("pose must be finite");
+  if (const auto solid = physics_.overlap(pose)) {
+    std::ostringstream s;
+    s << "pose (" << pose.x << ", " << pose.y << ", " << pose.yaw << ") overlaps solid '" << *solid
+      << "'";
+    return refuse(s.str());
+  }
   physics_.setPose(pose);
   drive_.reset();
   was_in_contact_ = false;
+  return true;
 }
 
 void Simulator::reset() {

@@ -11,6 +11,7 @@
 
 #include <Eigen/Geometry>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "whereami/geometry/pose2.hpp"
@@ -47,6 +48,11 @@ class Physics {
   /// Advance `dt` seconds with the wheels rolling at body speed `v` (m/s, at the axle centre)
   /// and yaw rate `w` (rad/s); contacts are resolved by Bullet (in sub-steps near a solid).
   void step(double v, double w, double dt);
+
+  /// The name of a static solid the robot's collision geometry would overlap (by more than
+  /// max_step_travel, the depth the physics itself may leave it at) with its base frame at
+  /// `base_in_map`; nothing when that pose is clear. The robot is not moved.
+  std::optional<std::string> overlap(const geometry::Pose2& base_in_map) const;
 
   /// Distance along the segment from `from` to `to` to the first static solid hit, as a
   /// fraction in [0, 1]; a value > 1 when nothing is hit. The robot itself is never hit.

@@ -66,8 +66,10 @@ class Simulator {
   Eigen::Isometry3d laserInMap() const;
   Eigen::Isometry3d cameraInMap() const;
 
-  /// Move the robot (not its odometry) to `pose`, at rest: the kidnapped robot.
-  void teleport(const geometry::Pose2& pose);
+  /// Move the robot (not its odometry) to `pose`, at rest: the kidnapped robot. Refused, with
+  /// nothing changed, for a non-finite pose or one where the robot would overlap a solid:
+  /// returns false and says why in `*why` (when given).
+  bool teleport(const geometry::Pose2& pose, std::string* why = nullptr);
   /// Back to the spawn pose at rest, odometry zeroed, its noise stream and the counters
   /// restarted.
   /// Time keeps running forward (so sim time never jumps back).

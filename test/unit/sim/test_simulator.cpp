@@ -144,12 +144,20 @@ TEST(Simulator, TeleportMovesGroundTruthNotOdometry) {
   Simulator sim(openSpace(), shippedRobot("benchmark"), quiet(), Pose2{});
   drive(&sim, {{1.0, 0.3, 0.0}});
   const Pose2 odom_before = sim.odometry().pose();
-  sim.teleport(Pose2{5.0, 3.0, 1.0});
+  std::string why = "untouched";
+  EXPECT_TRUE(sim.teleport(Pose2{5.0, 3.0, 1.0}, &why));
+  EXPECT_EQ(why, "untouched");
   EXPECT_NEAR(sim.truePose().x, 5.0, 1e-12);
   EXPECT_NEAR(sim.truePose().y, 3.0, 1e-12);
+  EXPECT_NEAR(sim.truePose().yaw, 1.0, 1e-12);
+  EXPECT_EQ(sim.leftWheelSpeed(), 0.0);  // at rest
+  EXPECT_EQ(sim.rightWheelSpeed(), 0.0);
   sim.step();
-  EXPECT_NEAR(sim.odometry().pose().x, odom_before.x, 1e-3);
-  EXPECT_NEAR(sim.odometry().pose().y, odom_before.y, 1e-3);
+  // Odometry was not told, and the wheels stand still: not a bit of it moves.
+  EXPECT_EQ(sim.odometry().pose().x, odom_before.x);
+  EXPECT_EQ(sim.odometry().pose().y, odom_before.y);
+  EXPECT_EQ(sim.odometry().pose().yaw, odom_before.yaw);
+  EXPECT_NEAR(sim.truePose().x, 5.0, 1e-12);
 }
 
 TEST(Simulator, DrivingIntoAWallCountsOneCollisionAndStops) {
@@ -434,6 +442,76 @@ TEST(Simulator, TopSpeedAtAnAngleIntoAPlateDoesNotPassThroughIt) {
       }
       EXPECT_TRUE(touched);
       EXPECT_LE(worst, travel + 1e-9) << "a corner got past the face";
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Teleport into a solid.
+// ---------------------------------------------------------------------------------------------
+
+// A pose where the robot would stand in a wall is refused with the reason, and nothing about
+// the simulation changes: it goes on bit for bit as a twin that was never asked.
+TEST(Simulator, TeleportIntoAWallIsRefusedAndNothingMoves) {
+  for (const std::string name : {"benchmark", "alternative"}) {
+    SCOPED_TRACE(name);
+    const RobotModel robot = shippedRobot(name);
+    SimulatorParams p;  // noise on, so a reseeded or shifted stream would show
+    p.odometry.slip_stddev = 0.05;
+    Simulator sim(wallAtTwo(), robot, p, Pose2{});
+    Simulator twin(wallAtTwo(), robot, p, Pose2{});
+    drive(&sim, {{1.0, 0.3, 0.2}});
+    drive(&twin, {{1.0, 0.3, 0.2}});
+    const double front = maxX(robot, Pose2{});
+    const double angled_front = maxX(robot, Pose2{0.0, 0.0, 0.5});
+    const Pose2 in_the_wall[] = {
+        {2.1, 0.0, 0.0},                         // standing in the middle of the wall
+        {2.0 - front + 0.05, 0.0, 0.0},          // its front 5 cm deep
+        {2.0 - front + 0.002, 0.0, 0.0},         // 2 mm deep: more than physics leaves
+        {2.0 - 0.05, 1.0, M_PI / 2},             // sideways, its flank in the wall
+        {2.0 - angled_front + 0.02, -1.9, 0.5},  // at an angle, a corner 2 cm deep
+    };
+    for (const Pose2& pose : in_the_wall) {
+      SCOPED_TRACE(pose.x);
+      std::string why;
+      EXPECT_FALSE(sim.teleport(pose, &why));
+      EXPECT_NE(why.find("overlaps solid 'wall'"), std::string::npos) << why;
+    }
+    std::string why;
+    EXPECT_FALSE(sim.teleport(Pose2{std::nan(""), 0.0, 0.0}, &why));
+    EXPECT_NE(why.find("finite"), std::string::npos) << why;
+    EXPECT_FALSE(sim.teleport(Pose2{2.1, 0.0, 0.0}));  // no reason asked for: still refused
+
+    const Pose2 before = sim.truePose();
+    for (int i = 0; i < 300; ++i) {
+      ASSERT_EQ(sim.truePose().x, twin.truePose().x) << i;
+      ASSERT_EQ(sim.truePose().y, twin.truePose().y) << i;
+      ASSERT_EQ(sim.truePose().yaw, twin.truePose().yaw) << i;
+      ASSERT_EQ(sim.odometry().pose().x, twin.odometry().pose().x) << i;
+      ASSERT_EQ(sim.leftWheelSpeed(), twin.leftWheelSpeed()) << i;
+      ASSERT_EQ(sim.rightWheelSpeed(), twin.rightWheelSpeed()) << i;
+      sim.command(0.3, 0.2);
+      twin.command(0.3, 0.2);
+      sim.step();
+      twin.step();
+    }
+    // and it kept driving
+    EXPECT_GT(std::hypot(sim.truePose().x - before.x, sim.truePose().y - before.y), 0.15);
+  }
+}
+
+// Right up to the wall is free space: a pose with the front 0.5 mm short of the face (or as
+// deep as the physics leaves a robot pushing the wall) is taken.
+TEST(Simulator, TeleportRightUpToAWallIsAccepted) {
+  for (const std::string name : {"benchmark", "alternative"}) {
+    SCOPED_TRACE(name);
+    const RobotModel robot = shippedRobot(name);
+    const double front = maxX(robot, Pose2{});
+    for (const double gap : {0.0005, -0.0005}) {
+      Simulator sim(wallAtTwo(), robot, quiet(), Pose2{});
+      std::string why;
+      EXPECT_TRUE(sim.teleport(Pose2{2.0 - front - gap, 0.0, 0.0}, &why)) << gap << ": " << why;
+      EXPECT_NEAR(sim.truePose().x, 2.0 - front - gap, 1e-12);
     }
   }
 }
