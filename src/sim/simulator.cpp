@@ -42,15 +42,16 @@ Simulator::Simulator(const Scene& scene, const RobotModel& robot, const Simulato
                      const geometry::Pose2& spawn)
     : params_(params),
       robot_(robot),
+      scene_(scene),
       spawn_(spawn),
-      physics_(scene, robot, params.physics),
+      physics_(std::in_place, scene, robot, params.physics),
       drive_(driveParams(robot, params)),
       odometry_(driveParams(robot, params), params.odometry),
       odom_every_(every(params.physics_rate, params.odom_rate, "odom_rate")),
       laser_every_(every(params.physics_rate, params.laser.rate, "laser rate")),
       camera_every_(every(params.physics_rate, params.camera_rate, "camera_rate")) {
   validate(params_);
-  physics_.setPose(spawn_);
+  physics_->setPose(spawn_);
   seedStreams();
 }
 
@@ -72,25 +73,28 @@ unsigned Simulator::step() {
     drive_.stop();
   }
   drive_.step(dt);
-  physics_.step(drive_.bodySpeed(), drive_.bodyYawRate(), dt);
+  physics_->step(drive_.bodySpeed(), drive_.bodyYawRate(), dt);
   const double dl = drive_.leftSpeed() * dt, dr = drive_.rightSpeed() * dt;
   left_angle_ += dl;
   right_angle_ += dr;
   odometry_.update(dl, dr, dt, odom_rng_);
-  if (physics_.inContact() && !was_in_contact_) ++collisions_;
-  was_in_contact_ = physics_.inContact();
+  if (physics_->inContact() && !was_in_contact_) ++collisions_;
+  was_in_contact_ = physics_->inContact();
   ++steps_;
 
+  // Sensors are due on the step count since the start or the last reset, like everything else
+  // a reset restarts.
+  const std::uint64_t k = steps_ - epoch_;
   unsigned due = 0;
-  if (steps_ % odom_every_ == 0) due |= kOdom;
-  if (steps_ % laser_every_ == 0) due |= kLaser;
-  if (steps_ % camera_every_ == 0) due |= kCamera;
+  if (k % odom_every_ == 0) due |= kOdom;
+  if (k % laser_every_ == 0) due |= kLaser;
+  if (k % camera_every_ == 0) due |= kCamera;
   return due;
 }
 
 void Simulator::trueTwist(double* v, double* w) const {
-  const Eigen::Vector3d vel = physics_.velocity();
-  const double yaw = physics_.pose().yaw;
+  const Eigen::Vector3d vel = physics_->velocity();
+  const double yaw = physics_->pose().yaw;
   *v = vel.x() * std::cos(yaw) + vel.y() * std::sin(yaw);
   *w = vel.z();
 }
@@ -100,19 +104,20 @@ Eigen::Isometry3d Simulator::planar(const geometry::Pose2& p) {
 }
 
 void Simulator::scan(std::vector<float>* ranges) {
-  // The noise of a scan depends on the seed and the step it is taken at only, so scans that
-  // are skipped (nobody subscribed) never shift the noise of later ones.
-  std::seed_seq seed{params_.seed, std::uint64_t{1}, steps_};
+  // The noise of a scan depends on the seed and the step it is taken at (counted from the
+  // start or the last reset) only, so scans that are skipped (nobody subscribed) never shift
+  // the noise of later ones, and a reset replays the same noise.
+  std::seed_seq seed{params_.seed, std::uint64_t{1}, steps_ - epoch_};
   std::mt19937_64 rng(seed);
-  simulateScan(physics_, params_.laser, laserInMap(), rng, ranges);
+  simulateScan(*physics_, params_.laser, laserInMap(), rng, ranges);
 }
 
 Eigen::Isometry3d Simulator::laserInMap() const {
-  return planar(physics_.pose()) * robot_.laser_in_base;
+  return planar(physics_->pose()) * robot_.laser_in_base;
 }
 
 Eigen::Isometry3d Simulator::cameraInMap() const {
-  return planar(physics_.pose()) * robot_.camera_in_base;
+  return planar(physics_->pose()) * robot_.camera_in_base;
 }
 
 bool Simulator::teleport(const geometry::Pose2& pose, std::string* why) {
@@ -122,20 +127,23 @@ bool Simulator::teleport(const geometry::Pose2& pose, std::string* why) {
   };
   if (!std::isfinite(pose.x) || !std::isfinite(pose.y) || !std::isfinite(pose.yaw))
     return refuse("pose must be finite");
-  if (const auto solid = physics_.overlap(pose)) {
+  if (const auto solid = physics_->overlap(pose)) {
     std::ostringstream s;
     s << "pose (" << pose.x << ", " << pose.y << ", " << pose.yaw << ") overlaps solid '" << *solid
       << "'";
     return refuse(s.str());
   }
-  physics_.setPose(pose);
+  physics_->setPose(pose);
   drive_.reset();
   was_in_contact_ = false;
   return true;
 }
 
 void Simulator::reset() {
-  physics_.setPose(spawn_);
+  epoch_ = steps_;
+  last_command_step_ = steps_;
+  physics_.emplace(scene_, robot_, params_.physics);
+  physics_->setPose(spawn_);
   drive_.reset();
   odometry_.reset();
   left_angle_ = right_angle_ = 0.0;

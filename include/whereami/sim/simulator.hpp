@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -51,7 +52,7 @@ class Simulator {
   double stepSize() const { return 1.0 / params_.physics_rate; }
   std::uint64_t steps() const { return steps_; }
 
-  geometry::Pose2 truePose() const { return physics_.pose(); }
+  geometry::Pose2 truePose() const { return physics_->pose(); }
   /// True body speed (m/s, along the heading) and yaw rate (rad/s) from the physics.
   void trueTwist(double* v, double* w) const;
   const WheelOdometry& odometry() const { return odometry_; }
@@ -61,7 +62,8 @@ class Simulator {
   double rightWheelSpeed() const { return drive_.rightSpeed(); }
 
   /// A laser scan at the current time. Its noise is a function of the seed and the current
-  /// step alone: taking or skipping other scans does not change it.
+  /// step (counted from the start or the last reset) alone: taking or skipping other scans
+  /// does not change it.
   void scan(std::vector<float>* ranges);
   Eigen::Isometry3d laserInMap() const;
   Eigen::Isometry3d cameraInMap() const;
@@ -70,13 +72,14 @@ class Simulator {
   /// nothing changed, for a non-finite pose or one where the robot would overlap a solid:
   /// returns false and says why in `*why` (when given).
   bool teleport(const geometry::Pose2& pose, std::string* why = nullptr);
-  /// Back to the spawn pose at rest, odometry zeroed, its noise stream and the counters
-  /// restarted.
-  /// Time keeps running forward (so sim time never jumps back).
+  /// Back to the spawn pose at rest, odometry zeroed, every noise stream (laser range noise
+  /// and dropouts, odometry slip), the counters and the sensors' schedule restarted: the same
+  /// commands at the same steps after the reset give the same run as from the start, bit for
+  /// bit. Time keeps running forward (so sim time never jumps back).
   void reset();
 
-  bool inContact() const { return physics_.inContact(); }
-  const std::string& contactWith() const { return physics_.contactWith(); }
+  bool inContact() const { return physics_->inContact(); }
+  const std::string& contactWith() const { return physics_->contactWith(); }
   std::uint64_t collisions() const { return collisions_; }  ///< contact onsets so far
 
   const SimulatorParams& params() const { return params_; }
@@ -88,12 +91,16 @@ class Simulator {
 
   SimulatorParams params_;
   RobotModel robot_;
+  Scene scene_;  ///< kept to rebuild the physics on a reset
   geometry::Pose2 spawn_;
-  Physics physics_;
+  /// Always set; rebuilt on a reset, so none of Bullet's caches (contact points warm-starting
+  /// the solver, its broadphase trees) carry over from before.
+  std::optional<Physics> physics_;
   DiffDrive drive_;
   WheelOdometry odometry_;
   std::mt19937_64 odom_rng_;
   std::uint64_t steps_ = 0;
+  std::uint64_t epoch_ = 0;  ///< steps_ at the last reset (0: none)
   std::uint64_t last_command_step_ = 0;
   std::uint64_t odom_every_, laser_every_, camera_every_;
   double left_angle_ = 0.0, right_angle_ = 0.0;

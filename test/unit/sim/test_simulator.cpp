@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -513,5 +514,109 @@ TEST(Simulator, TeleportRightUpToAWallIsAccepted) {
       EXPECT_TRUE(sim.teleport(Pose2{2.0 - front - gap, 0.0, 0.0}, &why)) << gap << ": " << why;
       EXPECT_NEAR(sim.truePose().x, 2.0 - front - gap, 1e-12);
     }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reset: a replay from the start.
+// ---------------------------------------------------------------------------------------------
+namespace {
+
+/// Everything a run gives out, step by step: what was due, the scans and odometry when due,
+/// the true pose and contacts every step.
+struct Record {
+  std::vector<unsigned> due;
+  std::vector<std::vector<float>> scans;
+  std::vector<Pose2> odom, truth;
+  std::vector<double> wheels;
+  std::vector<std::uint64_t> collisions;
+};
+
+/// `steps` steps of a drive that runs into the wall and scrapes along it, the commands given
+/// by the step count from the call (so the same after a reset as from the start).
+Record record(Simulator* sim, int steps) {
+  Record r;
+  std::vector<float> ranges;
+  for (int i = 0; i < steps; ++i) {
+    if (i % 25 == 0) sim->command(0.6, i < 900 ? 0.05 : -0.8);  // cmd_vel at 20 Hz
+    const unsigned due = sim->step();
+    r.due.push_back(due);
+    if (due & Simulator::kLaser) {
+      sim->scan(&ranges);
+      r.scans.push_back(ranges);
+    }
+    if (due & Simulator::kOdom) r.odom.push_back(sim->odometry().pose());
+    r.truth.push_back(sim->truePose());
+    r.wheels.push_back(sim->leftWheelAngle());
+    r.wheels.push_back(sim->rightWheelAngle());
+    r.collisions.push_back(sim->collisions());
+  }
+  return r;
+}
+
+bool sameBits(float a, float b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+}  // namespace
+
+// After a reset the same commands at the same steps since the reset give the very same run as
+// from the start, bit for bit: laser noise and dropouts, odometry slip, physics, contacts,
+// and which sensors are due. The reset comes at a step that is no multiple of any sensor's
+// period, in contact with the wall, with the wheels turning.
+TEST(Simulator, ResetReplaysTheRunFromTheStartBitForBit) {
+  SimulatorParams p;
+  p.laser.noise_stddev = 0.02;
+  p.laser.dropout_probability = 0.1;
+  p.odometry.slip_stddev = 0.05;
+  p.seed = 42;
+  const RobotModel robot = shippedRobot("benchmark");
+  struct Case {
+    const char* what;
+    Pose2 spawn;
+    int steps;  // none a multiple of 10, 25 or 50
+  };
+  const Case cases[] = {
+      {"0.85 m from the wall, hits it after ~1.5 s and scrapes along it", {0.9, 0.3, 0.1}, 1733},
+      // Reset where it spawned, touching the wall (0.3 mm in, as the physics leaves it): Bullet's
+      // contact caches from before the reset are still valid there and must not warm-start
+      // the replay's contact solution.
+      {"spawned touching the wall, pushing it", {2.0 + 0.0003 - maxX(robot, {}), 0.3, 0.0}, 733},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.what);
+    Simulator sim(wallAtTwo(), robot, p, c.spawn);
+    const int n = c.steps;
+    const Record first = record(&sim, n);
+    ASSERT_TRUE(sim.inContact()) << "the reset should come while pushing the wall";
+    ASSERT_GT(first.collisions.back(), 0u);
+    sim.reset();
+    const Record again = record(&sim, n);
+
+    ASSERT_EQ(first.due, again.due);
+    ASSERT_EQ(first.scans.size(), again.scans.size());
+    int dropped = 0;
+    for (std::size_t k = 0; k < first.scans.size(); ++k) {
+      ASSERT_EQ(first.scans[k].size(), again.scans[k].size());
+      for (std::size_t b = 0; b < first.scans[k].size(); ++b) {
+        ASSERT_TRUE(sameBits(first.scans[k][b], again.scans[k][b]))
+            << "scan " << k << " beam " << b << ": " << first.scans[k][b] << " vs "
+            << again.scans[k][b];
+        dropped += std::isnan(first.scans[k][b]);
+      }
+    }
+    EXPECT_GT(dropped, 100);  // the dropouts were there to be replayed
+    ASSERT_EQ(first.odom.size(), again.odom.size());
+    for (std::size_t k = 0; k < first.odom.size(); ++k) {
+      ASSERT_EQ(first.odom[k].x, again.odom[k].x) << k;
+      ASSERT_EQ(first.odom[k].y, again.odom[k].y) << k;
+      ASSERT_EQ(first.odom[k].yaw, again.odom[k].yaw) << k;
+    }
+    for (std::size_t k = 0; k < first.truth.size(); ++k) {
+      ASSERT_EQ(first.truth[k].x, again.truth[k].x) << k;
+      ASSERT_EQ(first.truth[k].y, again.truth[k].y) << k;
+      ASSERT_EQ(first.truth[k].yaw, again.truth[k].yaw) << k;
+    }
+    EXPECT_EQ(first.wheels, again.wheels);
+    EXPECT_EQ(first.collisions, again.collisions);
+    EXPECT_NEAR(sim.time(), 2 * n * sim.stepSize(), 1e-9);  // time ran on through the reset
   }
 }
