@@ -21,16 +21,48 @@ DiffDriveParams driveParams(const RobotModel& robot, const SimulatorParams& p) {
   return d;
 }
 
-std::uint64_t every(double physics_rate, double rate, const char* name) {
-  if (!(rate > 0.0)) throw std::invalid_argument(std::string(name) + " must be positive");
-  const double n = physics_rate / rate;
-  return std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(n)));
+/// A sensor `rate` must divide the physics rate (the sensor is due every n-th step), or its
+/// messages would come at another rate than asked for.
+void checkDivides(double physics_rate, double rate, const char* name) {
+  const auto fail = [&](const std::string& problem) {
+    std::ostringstream s;
+    s << name << " " << rate << " Hz " << problem;
+    throw std::invalid_argument(s.str());
+  };
+  if (!(rate > 0.0) || !std::isfinite(rate)) fail("must be positive and finite");
+  const double ratio = physics_rate / rate;
+  if (ratio < 1.0 - 1e-6) {
+    std::ostringstream s;
+    s << "exceeds physics_rate " << physics_rate << " Hz";
+    fail(s.str());
+  }
+  if (std::abs(ratio - std::round(ratio)) > 1e-6) {
+    std::ostringstream s;
+    s << "does not divide physics_rate " << physics_rate << " Hz (" << physics_rate << " / " << rate
+      << " = " << ratio << " steps); use physics_rate / n, e.g. "
+      << physics_rate / std::floor(ratio) << " or " << physics_rate / std::ceil(ratio) << " Hz";
+    fail(s.str());
+  }
+}
+
+std::uint64_t every(double physics_rate, double rate) {
+  return static_cast<std::uint64_t>(std::llround(physics_rate / rate));
+}
+
+/// `p`, once validated (so the members built from it are built from valid parameters only).
+const SimulatorParams& validated(const SimulatorParams& p) {
+  validate(p);
+  return p;
 }
 
 }  // namespace
 
 void validate(const SimulatorParams& p) {
-  if (!(p.physics_rate >= 50.0)) throw std::invalid_argument("physics_rate must be >= 50 Hz");
+  if (!(p.physics_rate >= 50.0) || !std::isfinite(p.physics_rate))
+    throw std::invalid_argument("physics_rate must be finite and >= 50 Hz");
+  checkDivides(p.physics_rate, p.odom_rate, "odom_rate");
+  checkDivides(p.physics_rate, p.laser.rate, "laser rate");
+  checkDivides(p.physics_rate, p.camera_rate, "camera_rate");
   if (!(p.max_wheel_accel > 0.0)) throw std::invalid_argument("max_wheel_accel must be positive");
   if (!(p.odometry.slip_stddev >= 0.0))
     throw std::invalid_argument("odometry slip_stddev must be >= 0");
@@ -40,17 +72,16 @@ void validate(const SimulatorParams& p) {
 
 Simulator::Simulator(const Scene& scene, const RobotModel& robot, const SimulatorParams& params,
                      const geometry::Pose2& spawn)
-    : params_(params),
+    : params_(validated(params)),
       robot_(robot),
       scene_(scene),
       spawn_(spawn),
       physics_(std::in_place, scene, robot, params.physics),
       drive_(driveParams(robot, params)),
       odometry_(driveParams(robot, params), params.odometry),
-      odom_every_(every(params.physics_rate, params.odom_rate, "odom_rate")),
-      laser_every_(every(params.physics_rate, params.laser.rate, "laser rate")),
-      camera_every_(every(params.physics_rate, params.camera_rate, "camera_rate")) {
-  validate(params_);
+      odom_every_(every(params.physics_rate, params.odom_rate)),
+      laser_every_(every(params.physics_rate, params.laser.rate)),
+      camera_every_(every(params.physics_rate, params.camera_rate)) {
   physics_->setPose(spawn_);
   seedStreams();
 }

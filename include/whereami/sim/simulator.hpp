@@ -31,7 +31,9 @@ struct SimulatorParams {
   std::uint64_t seed = 1;
 };
 
-/// Validate; throws std::invalid_argument naming the offending parameter.
+/// Validate; throws std::invalid_argument naming the offending parameter. Every sensor rate
+/// (odom_rate, laser.rate, camera_rate) must divide physics_rate (the ratio within 1e-6 of a
+/// whole number of steps), so that each is met exactly.
 void validate(const SimulatorParams& params);
 
 class Simulator {

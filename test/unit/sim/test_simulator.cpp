@@ -1,10 +1,13 @@
 // The simulation loop: odometry vs ground truth, repeatability, teleport, collisions, laser.
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sim_fixtures.hpp"
@@ -619,4 +622,84 @@ TEST(Simulator, ResetReplaysTheRunFromTheStartBitForBit) {
     EXPECT_EQ(first.collisions, again.collisions);
     EXPECT_NEAR(sim.time(), 2 * n * sim.stepSize(), 1e-9);  // time ran on through the reset
   }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Sensor rates must divide the physics rate.
+// ---------------------------------------------------------------------------------------------
+
+TEST(Simulator, SensorRatesThatDoNotDivideThePhysicsRateAreRejected) {
+  struct Case {
+    const char* name;  // as the message names it
+    void (*set)(SimulatorParams*, double);
+  };
+  const Case cases[] = {
+      {"odom_rate", [](SimulatorParams* p, double r) { p->odom_rate = r; }},
+      {"laser rate", [](SimulatorParams* p, double r) { p->laser.rate = r; }},
+      {"camera_rate", [](SimulatorParams* p, double r) { p->camera_rate = r; }},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    // 500 / 30 = 16.67 steps: was silently 17 steps, i.e. 29.4 Hz.
+    for (const double rate : {30.0, 7.0, 499.0, 1000.0, 0.0, -10.0}) {
+      SimulatorParams p;
+      c.set(&p, rate);
+      try {
+        validate(p);
+        ADD_FAILURE() << "accepted " << rate << " Hz";
+      } catch (const std::invalid_argument& e) {
+        const std::string what = e.what();
+        EXPECT_EQ(what.rfind(std::string(c.name) + " ", 0), 0u) << what;
+        if (rate > 0.0) {
+          EXPECT_NE(what.find("physics_rate 500 Hz"), std::string::npos) << what;
+        }
+      }
+      EXPECT_THROW(Simulator(openSpace(), shippedRobot("benchmark"), p, Pose2{}),
+                   std::invalid_argument);
+    }
+    // The message says what would do.
+    SimulatorParams p;
+    c.set(&p, 30.0);
+    try {
+      validate(p);
+      ADD_FAILURE() << "accepted 30 Hz";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("31.25 or 29.4118 Hz"), std::string::npos) << e.what();
+    }
+    // Rates that divide it are taken: every step, a third of the rate (not a round number of
+    // Hz), and at the lowest physics rate.
+    for (const auto& [physics, rate] :
+         std::vector<std::pair<double, double>>{{500, 500}, {500, 500.0 / 3}, {50, 10}, {50, 50}}) {
+      SimulatorParams q;
+      q.physics_rate = physics;
+      q.odom_rate = q.laser.rate = q.camera_rate = physics / 50;  // the others valid
+      c.set(&q, rate);
+      EXPECT_NO_THROW(validate(q)) << rate << " Hz at " << physics << " Hz";
+    }
+  }
+  SimulatorParams p;
+  p.physics_rate = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(validate(p), std::invalid_argument);
+}
+
+// The rates config/world.yaml ships (the node's defaults) pass, and are met exactly.
+TEST(Simulator, ShippedWorldConfigRatesAreValid) {
+  const YAML::Node c = YAML::LoadFile(std::string(WHEREAMI_SOURCE_DIR) + "/config/world.yaml");
+  SimulatorParams p;
+  p.physics_rate = c["physics_rate"].as<double>();
+  p.odom_rate = c["odom_rate"].as<double>();
+  p.laser.rate = c["laser"]["rate"].as<double>();
+  p.camera_rate = c["camera"]["rate"].as<double>();
+  EXPECT_NO_THROW(validate(p));
+  Simulator sim(openSpace(), shippedRobot("benchmark"), p, Pose2{});
+  int odom = 0, laser = 0, camera = 0;
+  while (sim.time() < 10.0 - 1e-9) {
+    const unsigned due = sim.step();
+    odom += (due & Simulator::kOdom) != 0;
+    laser += (due & Simulator::kLaser) != 0;
+    camera += (due & Simulator::kCamera) != 0;
+  }
+  EXPECT_EQ(odom, std::lround(10 * p.odom_rate));
+  EXPECT_EQ(laser, std::lround(10 * p.laser.rate));
+  EXPECT_EQ(camera, std::lround(10 * p.camera_rate));
 }
