@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 namespace whereami::sim {
@@ -20,35 +21,68 @@ DiffDriveParams driveParams(const RobotModel& robot, const SimulatorParams& p) {
   return d;
 }
 
-std::uint64_t every(double physics_rate, double rate, const char* name) {
-  if (!(rate > 0.0)) throw std::invalid_argument(std::string(name) + " must be positive");
-  const double n = physics_rate / rate;
-  return std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(n)));
+/// A sensor `rate` must divide the physics rate (the sensor is due every n-th step), or its
+/// messages would come at another rate than asked for.
+void checkDivides(double physics_rate, double rate, const char* name) {
+  const auto fail = [&](const std::string& problem) {
+    std::ostringstream s;
+    s << name << " " << rate << " Hz " << problem;
+    throw std::invalid_argument(s.str());
+  };
+  if (!(rate > 0.0) || !std::isfinite(rate)) fail("must be positive and finite");
+  const double ratio = physics_rate / rate;
+  if (ratio < 1.0 - 1e-6) {
+    std::ostringstream s;
+    s << "exceeds physics_rate " << physics_rate << " Hz";
+    fail(s.str());
+  }
+  if (std::abs(ratio - std::round(ratio)) > 1e-6) {
+    std::ostringstream s;
+    s << "does not divide physics_rate " << physics_rate << " Hz (" << physics_rate << " / " << rate
+      << " = " << ratio << " steps); use physics_rate / n, e.g. "
+      << physics_rate / std::floor(ratio) << " or " << physics_rate / std::ceil(ratio) << " Hz";
+    fail(s.str());
+  }
+}
+
+std::uint64_t every(double physics_rate, double rate) {
+  return static_cast<std::uint64_t>(std::llround(physics_rate / rate));
+}
+
+/// `p`, once validated (so the members built from it are built from valid parameters only).
+const SimulatorParams& validated(const SimulatorParams& p) {
+  validate(p);
+  return p;
 }
 
 }  // namespace
 
 void validate(const SimulatorParams& p) {
-  if (!(p.physics_rate >= 50.0)) throw std::invalid_argument("physics_rate must be >= 50 Hz");
+  if (!(p.physics_rate >= 50.0) || !std::isfinite(p.physics_rate))
+    throw std::invalid_argument("physics_rate must be finite and >= 50 Hz");
+  checkDivides(p.physics_rate, p.odom_rate, "odom_rate");
+  checkDivides(p.physics_rate, p.laser.rate, "laser rate");
+  checkDivides(p.physics_rate, p.camera_rate, "camera_rate");
   if (!(p.max_wheel_accel > 0.0)) throw std::invalid_argument("max_wheel_accel must be positive");
   if (!(p.odometry.slip_stddev >= 0.0))
     throw std::invalid_argument("odometry slip_stddev must be >= 0");
   validate(p.laser);
+  validate(p.physics);
 }
 
 Simulator::Simulator(const Scene& scene, const RobotModel& robot, const SimulatorParams& params,
                      const geometry::Pose2& spawn)
-    : params_(params),
+    : params_(validated(params)),
       robot_(robot),
+      scene_(scene),
       spawn_(spawn),
-      physics_(scene, robot, params.physics),
+      physics_(std::in_place, scene, robot, params.physics),
       drive_(driveParams(robot, params)),
       odometry_(driveParams(robot, params), params.odometry),
-      odom_every_(every(params.physics_rate, params.odom_rate, "odom_rate")),
-      laser_every_(every(params.physics_rate, params.laser.rate, "laser rate")),
-      camera_every_(every(params.physics_rate, params.camera_rate, "camera_rate")) {
-  validate(params_);
-  physics_.setPose(spawn_);
+      odom_every_(every(params.physics_rate, params.odom_rate)),
+      laser_every_(every(params.physics_rate, params.laser.rate)),
+      camera_every_(every(params.physics_rate, params.camera_rate)) {
+  physics_->setPose(spawn_);
   seedStreams();
 }
 
@@ -70,25 +104,28 @@ unsigned Simulator::step() {
     drive_.stop();
   }
   drive_.step(dt);
-  physics_.step(drive_.bodySpeed(), drive_.bodyYawRate(), dt);
+  physics_->step(drive_.bodySpeed(), drive_.bodyYawRate(), dt);
   const double dl = drive_.leftSpeed() * dt, dr = drive_.rightSpeed() * dt;
   left_angle_ += dl;
   right_angle_ += dr;
   odometry_.update(dl, dr, dt, odom_rng_);
-  if (physics_.inContact() && !was_in_contact_) ++collisions_;
-  was_in_contact_ = physics_.inContact();
+  if (physics_->inContact() && !was_in_contact_) ++collisions_;
+  was_in_contact_ = physics_->inContact();
   ++steps_;
 
+  // Sensors are due on the step count since the start or the last reset, like everything else
+  // a reset restarts.
+  const std::uint64_t k = steps_ - epoch_;
   unsigned due = 0;
-  if (steps_ % odom_every_ == 0) due |= kOdom;
-  if (steps_ % laser_every_ == 0) due |= kLaser;
-  if (steps_ % camera_every_ == 0) due |= kCamera;
+  if (k % odom_every_ == 0) due |= kOdom;
+  if (k % laser_every_ == 0) due |= kLaser;
+  if (k % camera_every_ == 0) due |= kCamera;
   return due;
 }
 
 void Simulator::trueTwist(double* v, double* w) const {
-  const Eigen::Vector3d vel = physics_.velocity();
-  const double yaw = physics_.pose().yaw;
+  const Eigen::Vector3d vel = physics_->velocity();
+  const double yaw = physics_->pose().yaw;
   *v = vel.x() * std::cos(yaw) + vel.y() * std::sin(yaw);
   *w = vel.z();
 }
@@ -98,29 +135,46 @@ Eigen::Isometry3d Simulator::planar(const geometry::Pose2& p) {
 }
 
 void Simulator::scan(std::vector<float>* ranges) {
-  // The noise of a scan depends on the seed and the step it is taken at only, so scans that
-  // are skipped (nobody subscribed) never shift the noise of later ones.
-  std::seed_seq seed{params_.seed, std::uint64_t{1}, steps_};
+  // The noise of a scan depends on the seed and the step it is taken at (counted from the
+  // start or the last reset) only, so scans that are skipped (nobody subscribed) never shift
+  // the noise of later ones, and a reset replays the same noise.
+  std::seed_seq seed{params_.seed, std::uint64_t{1}, steps_ - epoch_};
   std::mt19937_64 rng(seed);
-  simulateScan(physics_, params_.laser, laserInMap(), rng, ranges);
+  simulateScan(*physics_, params_.laser, laserInMap(), rng, ranges);
 }
 
 Eigen::Isometry3d Simulator::laserInMap() const {
-  return planar(physics_.pose()) * robot_.laser_in_base;
+  return planar(physics_->pose()) * robot_.laser_in_base;
 }
 
 Eigen::Isometry3d Simulator::cameraInMap() const {
-  return planar(physics_.pose()) * robot_.camera_in_base;
+  return planar(physics_->pose()) * robot_.camera_in_base;
 }
 
-void Simulator::teleport(const geometry::Pose2& pose) {
-  physics_.setPose(pose);
+bool Simulator::teleport(const geometry::Pose2& pose, std::string* why) {
+  const auto refuse = [why](const std::string& reason) {
+    if (why) *why = reason;
+    return false;
+  };
+  if (!std::isfinite(pose.x) || !std::isfinite(pose.y) || !std::isfinite(pose.yaw))
+    return refuse("pose must be finite");
+  if (const auto solid = physics_->overlap(pose)) {
+    std::ostringstream s;
+    s << "pose (" << pose.x << ", " << pose.y << ", " << pose.yaw << ") overlaps solid '" << *solid
+      << "'";
+    return refuse(s.str());
+  }
+  physics_->setPose(pose);
   drive_.reset();
   was_in_contact_ = false;
+  return true;
 }
 
 void Simulator::reset() {
-  physics_.setPose(spawn_);
+  epoch_ = steps_;
+  last_command_step_ = steps_;
+  physics_.emplace(scene_, robot_, params_.physics);
+  physics_->setPose(spawn_);
   drive_.reset();
   odometry_.reset();
   left_angle_ = right_angle_ = 0.0;
