@@ -64,11 +64,14 @@ void WorldRealTime(benchmark::State& state, const std::string& world_file,
   state.counters["x_real_time"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
 }
 BENCHMARK_CAPTURE(WorldRealTime, arena_benchmark, "worlds/arena.yaml", "benchmark")
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK_CAPTURE(WorldRealTime, arena_alternative, "worlds/arena.yaml", "alternative")
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(WorldRealTime, office_benchmark, "maps/office.yaml", "benchmark")
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(WorldRealTime, office_benchmark, "worlds/office.yaml", "benchmark")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void LaserRay(benchmark::State& state, const std::string& world_file) {
   Fixture f(world_file);
@@ -85,7 +88,7 @@ void LaserRay(benchmark::State& state, const std::string& world_file) {
       p.laser.beams, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 BENCHMARK_CAPTURE(LaserRay, arena, "worlds/arena.yaml")->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(LaserRay, office, "maps/office.yaml")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(LaserRay, office, "worlds/office.yaml")->Unit(benchmark::kMicrosecond);
 
 void CameraFrame(benchmark::State& state) {
   Fixture f("worlds/arena.yaml");

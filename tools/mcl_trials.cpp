@@ -207,8 +207,8 @@ TrialResult runTrial(const Options& o, const sim::World& world, const sim::Scene
       Pose2 to;
       do {
         to = clearPose(filter.map(), 0.6, rng);
-      } while (std::hypot(to.x - s.truePose().x, to.y - s.truePose().y) < 2.0);
-      s.teleport(to);
+        // (a pose on an unmapped solid is refused by the simulator: draw again)
+      } while (std::hypot(to.x - s.truePose().x, to.y - s.truePose().y) < 2.0 || !s.teleport(to));
       kidnapped = true;
       clock0 = t;
       continue;

@@ -265,7 +265,13 @@ class WorldNode {
       res.message = "pose must be finite";
       return true;
     }
-    sim_->teleport(Pose2{p.x, p.y, p.theta});
+    std::string why;
+    if (!sim_->teleport(Pose2{p.x, p.y, p.theta}, &why)) {
+      res.success = false;
+      res.message = why;
+      ROS_WARN("world: teleport to (%.2f, %.2f, %.2f) refused: %s", p.x, p.y, p.theta, why.c_str());
+      return true;
+    }
     res.success = true;
     res.message = "teleported";
     ROS_INFO("world: teleported to (%.2f, %.2f, %.2f)", p.x, p.y, p.theta);

@@ -497,6 +497,13 @@ class WorldTest(unittest.TestCase):
         self.assertAlmostEqual(odom_after[1], odom_before[1], delta=0.01)
         bad = self.teleport(Pose2D(float("nan"), 0.0, 0.0))
         self.assertFalse(bad.success)
+        # Into a wall: refused with the reason, and the robot stays where it was.
+        face = self.west_wall_face((1.5, 3.5, math.pi))
+        inside = self.teleport(Pose2D(face - 0.05, 3.5, 0.0))
+        self.assertFalse(inside.success)
+        self.assertIn("wall", inside.message)
+        self.assertLess(math.hypot(pose_of(self.truth.latest())[0] - 1.5,
+                                   pose_of(self.truth.latest())[1] - 3.5), 1e-6)
 
     def test_11_reset_returns_to_spawn(self):
         # The reset publishes one contacts message of its own; it may arrive after the

@@ -29,7 +29,9 @@ namespace whereami::map {
 class MapError : public std::runtime_error {
  public:
   MapError(const std::string& file, const std::string& problem)
-      : std::runtime_error(file + ": " + oneLine(problem)), file_(file), problem_(oneLine(problem)) {}
+      : std::runtime_error(file + ": " + oneLine(problem)),
+        file_(file),
+        problem_(oneLine(problem)) {}
   const std::string& file() const { return file_; }
   const std::string& problem() const { return problem_; }
 

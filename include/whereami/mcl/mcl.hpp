@@ -132,7 +132,7 @@ class Mcl {
   std::vector<double> likelihood_, agreement_;
   BinSet bins_;
   std::vector<Cluster> clusters_;
-  ParticleSet belief_view_;  ///< the belief without fresh guesses, for the estimate
+  ParticleSet belief_view_;        ///< the belief without fresh guesses, for the estimate
   std::vector<double> unskipped_;  ///< the belief's likelihoods on all beams, when skipping
   /// log sum_i weight_i p_i for likelihoods p (or log p when log_domain).
   static double logEvidence(const std::vector<double>& weight,
