@@ -300,9 +300,22 @@ class WorldNode {
     o.pose.pose = conv::toPoseMsg(odo.pose());
     o.twist.twist.linear.x = odo.speed();
     o.twist.twist.angular.z = odo.yawRate();
-    for (int i : {0, 7, 35}) o.pose.covariance[i] = 1e-3;
-    for (int i : {14, 21, 28}) o.pose.covariance[i] = 1e6;  // z, roll, pitch: not measured
-    for (int i : {0, 35}) o.twist.covariance[i] = 1e-3;
+    // The covariance the slip model implies (x, y, yaw of the 6 x 6 row-major matrices),
+    // with a floor that keeps it positive definite when the odometry is perfect; z, roll and
+    // pitch are not measured. Systematic errors are biases and not in it.
+    constexpr double kFloor = 1e-9;
+    const Eigen::Matrix3d& cov = odo.poseCovariance();
+    const int index[3] = {0, 1, 5};
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) {
+        o.pose.covariance[6 * index[i] + index[j]] = cov(i, j) + (i == j ? kFloor : 0.0);
+      }
+    }
+    for (int i : {14, 21, 28}) o.pose.covariance[i] = 1e6;
+    o.twist.covariance[0] = odo.speedVariance() + kFloor;
+    o.twist.covariance[35] = odo.yawRateVariance() + kFloor;
+    o.twist.covariance[7] = kFloor;  // no sideways motion: the wheels do not allow it
+    for (int i : {14, 21, 28}) o.twist.covariance[i] = 1e6;
     odom_pub_.publish(o);
 
     geometry_msgs::TransformStamped t;

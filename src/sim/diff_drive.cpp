@@ -43,16 +43,36 @@ void WheelOdometry::update(double dphi_left, double dphi_right, double dt, std::
   const double sep = nominal_.wheel_separation * (1.0 + errors_.separation_error);
   const double ds = (rl * dphi_left + rr * dphi_right) / 2.0;
   const double dtheta = (rr * dphi_right - rl * dphi_left) / sep;
+
+  // Covariance, first order: x' = x + ds cos(phi), y' = y + ds sin(phi), yaw' = yaw + dtheta
+  // with phi = yaw + dtheta / 2; each increment's slip variance slip^2 |dphi|.
+  const double ql = errors_.slip_stddev * errors_.slip_stddev * std::abs(dphi_left);
+  const double qr = errors_.slip_stddev * errors_.slip_stddev * std::abs(dphi_right);
+  const double phi = pose_.yaw + dtheta / 2.0, c = std::cos(phi), sn = std::sin(phi);
+  Eigen::Matrix3d F = Eigen::Matrix3d::Identity();
+  F(0, 2) = -ds * sn;
+  F(1, 2) = ds * c;
+  Eigen::Matrix<double, 3, 2> by_motion;  // d(x', y', yaw') / d(ds, dtheta)
+  by_motion << c, -ds * sn / 2.0, sn, ds * c / 2.0, 0.0, 1.0;
+  Eigen::Matrix2d by_wheels;  // d(ds, dtheta) / d(dphi_left, dphi_right)
+  by_wheels << rl / 2.0, rr / 2.0, -rl / sep, rr / sep;
+  const Eigen::Matrix<double, 3, 2> G = by_motion * by_wheels;
+  pose_cov_ = F * pose_cov_ * F.transpose() + G * Eigen::Vector2d(ql, qr).asDiagonal() * G.transpose();
+
   pose_ = integrateMidpoint(pose_, ds, dtheta);
   if (dt > 0.0) {
     v_ = ds / dt;
     w_ = dtheta / dt;
+    v_var_ = (rl * rl * ql + rr * rr * qr) / (4.0 * dt * dt);
+    w_var_ = (rl * rl * ql + rr * rr * qr) / (sep * sep * dt * dt);
   }
 }
 
 void WheelOdometry::reset(const geometry::Pose2& pose) {
   pose_ = pose;
   v_ = w_ = 0.0;
+  pose_cov_.setZero();
+  v_var_ = w_var_ = 0.0;
 }
 
 }  // namespace whereami::sim

@@ -390,6 +390,12 @@ class WorldTest(unittest.TestCase):
         self.assertLessEqual(abs(err[0]), 4 * sd_along, "along-track error")
         self.assertLessEqual(abs(err[1]), 4 * sd_lateral, "lateral error")
         self.assertLessEqual(abs(err[2]), 4 * sd_yaw, "yaw error")
+        # The odometry's published covariance says the same (the drive runs along odom's x).
+        c = odom.pose.covariance
+        for published, sd, what in ((c[0], sd_along, "x"), (c[7], sd_lateral, "y"),
+                                    (c[35], sd_yaw, "yaw")):
+            self.assertAlmostEqual(math.sqrt(published), sd, delta=0.15 * sd,
+                                   msg="published %s stddev" % what)
         self.assertGreater(math.hypot(err[0], err[1]), 1e-4, "the noise moved the odometry")
         self.assertGreater(abs(err[2]), 1e-5, "the noise turned the odometry")
 

@@ -7,6 +7,7 @@
 //    (Probabilistic Robotics ch. 5: odometry error grows with distance travelled).
 #pragma once
 
+#include <Eigen/Core>
 #include <random>
 
 #include "whereami/geometry/pose2.hpp"
@@ -77,11 +78,20 @@ class WheelOdometry {
   double speed() const { return v_; }    ///< m/s, from the last update
   double yawRate() const { return w_; }  ///< rad/s, from the last update
 
+  /// Covariance of pose() (x, y, yaw) due to the random slip, propagated through every
+  /// update (first order); zero after reset(). The systematic errors are biases, not in it.
+  const Eigen::Matrix3d& poseCovariance() const { return pose_cov_; }
+  /// Variances of speed() and yawRate() due to the slip of the last update.
+  double speedVariance() const { return v_var_; }
+  double yawRateVariance() const { return w_var_; }
+
  private:
   DiffDriveParams nominal_;
   OdometryErrors errors_;
   geometry::Pose2 pose_;
   double v_ = 0.0, w_ = 0.0;
+  Eigen::Matrix3d pose_cov_ = Eigen::Matrix3d::Zero();
+  double v_var_ = 0.0, w_var_ = 0.0;
 };
 
 /// Advance `pose` by body displacement `ds` (m) and rotation `dtheta` (rad) with the

@@ -101,6 +101,46 @@ TEST(WheelOdometry, SlipVarianceGrowsWithRotationNotWithStepCount) {
   EXPECT_NEAR(variance_of_x(500), expected, 0.12 * expected);
 }
 
+TEST(WheelOdometry, PropagatedCovarianceMatchesTheSpreadOfManyDrives) {
+  // An arc (the right wheel turns 1.5x the left), 400 increments: the sample covariance of the
+  // final pose over 4000 seeded drives against the covariance the odometry propagated.
+  OdometryErrors e;
+  e.slip_stddev = 0.05;
+  std::mt19937_64 rng(7);
+  const int runs = 4000;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d sum2 = Eigen::Matrix3d::Zero(), propagated = Eigen::Matrix3d::Zero();
+  for (int r = 0; r < runs; ++r) {
+    WheelOdometry odo(params(), e);
+    for (int i = 0; i < 400; ++i) odo.update(0.02, 0.03, 0.01, rng);
+    const Eigen::Vector3d p(odo.pose().x, odo.pose().y, odo.pose().yaw);
+    sum += p;
+    sum2 += p * p.transpose();
+    propagated += odo.poseCovariance() / runs;
+  }
+  const Eigen::Vector3d mean = sum / runs;
+  const Eigen::Matrix3d sample = sum2 / runs - mean * mean.transpose();
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(propagated(i, i), sample(i, i), 0.1 * sample(i, i)) << "diagonal " << i;
+    for (int j = 0; j < i; ++j) {
+      EXPECT_NEAR(propagated(i, j), sample(i, j), 0.1 * std::sqrt(sample(i, i) * sample(j, j)))
+          << "(" << i << ", " << j << ")";
+    }
+  }
+  EXPECT_GT(std::abs(sample(1, 2)), 0.3 * std::sqrt(sample(1, 1) * sample(2, 2)))
+      << "an arc correlates lateral position and yaw: the test would see a missing cross term";
+  // Reset clears it; no slip, no covariance.
+  WheelOdometry odo(params(), e);
+  odo.update(0.1, 0.1, 0.01, rng);
+  EXPECT_GT(odo.poseCovariance()(0, 0), 0.0);
+  EXPECT_GT(odo.speedVariance(), 0.0);
+  odo.reset();
+  EXPECT_EQ(odo.poseCovariance(), Eigen::Matrix3d::Zero());
+  WheelOdometry perfect(params(), OdometryErrors{});
+  perfect.update(0.1, 0.2, 0.01, rng);
+  EXPECT_EQ(perfect.poseCovariance(), Eigen::Matrix3d::Zero());
+}
+
 TEST(Integration, MidpointRule) {
   const Pose2 p = integrateMidpoint(Pose2{1.0, 2.0, 0.0}, 1.0, M_PI / 2);
   EXPECT_NEAR(p.x, 1.0 + std::cos(M_PI / 4), 1e-12);
