@@ -6,7 +6,7 @@ seed: 1                   # random seed of every noise stream; same seed + same 
 real_time_factor: 1.0     # 1 = real time, k = k times faster, 0 = as fast as the machine allows
 physics_rate: 500.0       # [Hz] physics steps per simulated second
 clock_rate: 200.0         # [Hz] at least this many /clock messages per simulated second (also one
-                          #      before every sensor message, so no stamp is ahead of the clock)
+                          #      before every other message, so none is published ahead of its stamp's clock)
 odom_rate: 50.0           # [Hz] odom, tf odom->base_footprint, joint_states, ground_truth
 cmd_timeout: 0.5          # [s] the wheels stop when no cmd_vel came for this long (<= 0: never)
 max_wheel_accel: 10.0     # [rad/s^2] wheel angular acceleration limit (the URDF's torque limit also bounds it)

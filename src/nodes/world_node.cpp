@@ -182,16 +182,15 @@ class WorldNode {
       }
       const unsigned due = sim_->step();
       const ros::Time stamp(sim_->time());
-      // The clock first, so that no message is stamped ahead of it (tf and message filters
-      // in the subscribers see the stamp's time as now, not the future).
-      if (due != 0 || sim_->steps() % clock_every_ == 0) publishClock();
+      // The clock first: every message of a step is published after the clock of its stamp
+      // (topics travel on separate connections, so a subscriber may still see them first).
+      const bool contacts_changed = sim_->collisions() != published_collisions_ ||
+                                    sim_->inContact() != published_in_contact_;
+      if (due != 0 || contacts_changed || sim_->steps() % clock_every_ == 0) publishClock();
       if (due & sim::Simulator::kOdom) publishOdometry(stamp);
       if (due & sim::Simulator::kLaser) publishScan(stamp);
       if ((due & sim::Simulator::kCamera) && camera_) publishCamera(stamp);
-      if (sim_->collisions() != published_collisions_ ||
-          sim_->inContact() != published_in_contact_) {
-        publishContacts();
-      }
+      if (contacts_changed) publishContacts();
       if (exit_after_ > 0.0 && sim_->time() - sim_start >= exit_after_) break;
       if (real_time_factor_ > 0.0) {
         const double sim_elapsed = sim_->time() - pace_sim_origin;

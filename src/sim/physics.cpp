@@ -93,6 +93,8 @@ Physics::Physics(const Scene& scene, const RobotModel& robot, const PhysicsParam
     // Statics collide with the robot only: the merged map boxes touch one another, and Bullet
     // would otherwise run box-box collisions between all of them in every step.
     w.addCollisionObject(obj.get(), kStaticGroup, kRobotGroup);
+    // Never moves (a reset rebuilds the world): its bounding box is computed once, here.
+    obj->setActivationState(ISLAND_SLEEPING);
     impl_->static_names.push_back(s.name);
     impl_->shapes.push_back(std::move(shape));
     impl_->statics.push_back(std::move(obj));
@@ -135,6 +137,8 @@ Physics::Physics(const Scene& scene, const RobotModel& robot, const PhysicsParam
   impl_->robot->setAngularFactor(btVector3(0, 0, 1));
   impl_->robot->setActivationState(DISABLE_DEACTIVATION);
   w.addRigidBody(impl_->robot.get(), kRobotGroup, kStaticGroup);
+  // Only active objects (the robot) get their bounding boxes refreshed in each (sub-)step.
+  w.setForceUpdateAllAabbs(false);
 }
 
 Physics::~Physics() = default;

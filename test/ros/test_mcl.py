@@ -139,10 +139,10 @@ class MclFixture(unittest.TestCase):
     def track(self, seconds):
         """Drive the loop from the true pose; position/yaw RMSE and worst error, samples."""
         self.start_at_truth()
-        sq = {"p": 0.0, "a": 0.0, "n": 0, "worst": 0.0}
-        sampled = []
+        sq = {"p": 0.0, "a": 0.0, "n": 0, "worst": 0.0, "tries": 0}
 
         def check(now):
+            sq["tries"] += 1
             e = self.error_now()
             if e is None:
                 return
@@ -150,16 +150,15 @@ class MclFixture(unittest.TestCase):
             sq["a"] += e[1] ** 2
             sq["n"] += 1
             sq["worst"] = max(sq["worst"], e[0])
-            sampled.append(now)
 
         self.driver.nearest_start()
-        start = rospy.Time.now().to_sec()
         self.driver.drive(seconds, check)
-        # The error was measured all along the drive (how many samples a loaded machine
-        # manages varies; a gap means the estimate was missing from tf for that long).
-        marks = [start] + sampled + [start + seconds]
-        gap = max(b - a for a, b in zip(marks, marks[1:]))
-        self.assertLess(gap, 2.0, "no estimate on tf for %.1f s of the drive" % gap)
+        # The estimate was on tf nearly every time the test looked (how often a loaded machine
+        # looks in 60 s varies; the share that found no estimate does not).
+        self.assertGreater(sq["tries"], 20)
+        self.assertGreaterEqual(sq["n"], 0.9 * sq["tries"],
+                                "no estimate on tf in %d of %d looks" % (sq["tries"] - sq["n"],
+                                                                        sq["tries"]))
         return (math.sqrt(sq["p"] / sq["n"]), math.sqrt(sq["a"] / sq["n"]), sq["worst"])
 
     def set_pose(self, pose, var=(0.0004, 0.0004, 0.0004)):
