@@ -126,15 +126,25 @@ class MclFixture(unittest.TestCase):
         truth at the report's own stamp. (Compared with the truth of the moment instead, a
         report that arrives late while the robot still coasts would never match, and a
         stopped robot sends no further report.)"""
-        n = self.status.count()
-        self.set_pose(pose_of(self.truth.latest()))
+        t_set = rospy.Time.now().to_sec()
+        n, pose = self.set_pose_to_truth()
 
         def there(m):
             if len(m) <= n:
                 return False
             x, y, _ = self.truth_at(m[-1].header.stamp)
             return math.hypot(m[-1].pose.x - x, m[-1].pose.y - y) < 0.05
-        self.status.wait_for(there, "the status after the initial pose")
+        try:
+            self.status.wait_for(there, "the status after the initial pose")
+        except AssertionError as e:
+            # Say what the localiser did report, so a failure can be told apart.
+            with self.status.cond:
+                after = list(self.status.msgs[n:])
+            told = ["t %.2f (%.3f, %.3f) truth (%.3f, %.3f) conv %s" % (
+                (m.header.stamp.to_sec(), m.pose.x, m.pose.y)
+                + self.truth_at(m.header.stamp)[:2] + (m.converged,)) for m in after[-5:]]
+            raise AssertionError("%s; set (%.3f, %.3f) at sim %.2f; %d status since: %s" % (
+                e, pose[0], pose[1], t_set, len(after), "; ".join(told) or "none"))
 
     def track(self, seconds):
         """Drive the loop from the true pose; position/yaw RMSE and worst error, samples."""
@@ -161,15 +171,25 @@ class MclFixture(unittest.TestCase):
                                                                         sq["tries"]))
         return (math.sqrt(sq["p"] / sq["n"]), math.sqrt(sq["a"] / sq["n"]), sq["worst"])
 
-    def set_pose(self, pose, var=(0.0004, 0.0004, 0.0004)):
+    def set_pose(self, pose, var=(0.0004, 0.0004, 0.0004), stamp=None):
+        """initialpose at `pose`, as of `stamp` (default: now, as rviz sends it)."""
         m = PoseWithCovarianceStamped()
         m.header.frame_id = "map"
+        if stamp is not None:
+            m.header.stamp = stamp
         m.pose.pose.position.x, m.pose.pose.position.y = pose[0], pose[1]
         m.pose.pose.orientation.z, m.pose.pose.orientation.w = math.sin(pose[2] / 2), math.cos(pose[2] / 2)
         m.pose.covariance[0], m.pose.covariance[7], m.pose.covariance[35] = var
         n = self.status.count()
         self.initialpose.publish(m)
         return n
+
+    def set_pose_to_truth(self):
+        """initialpose at the latest ground truth, stamped with its time: the localiser
+        carries it forward to now by odometry (the truth a subscriber holds may be a few
+        steps old while the robot still coasts). Returns (status count before, pose)."""
+        truth = self.truth.latest()
+        return self.set_pose(pose_of(truth), stamp=truth.header.stamp), pose_of(truth)
 
     def loop_point(self, u):
         """The point at fraction u in [0, 1) along the closed loop, and the loop's heading."""
@@ -228,6 +248,12 @@ class MclTest(MclFixture):
         self.assertLessEqual(rmse_yaw, 0.03, "yaw RMSE %.3f rad" % rmse_yaw)
 
     def test_3_kidnapped_recovers_within_20_s(self):
+        # Localised and driving for a while first, as in the trials: the recovery's averages
+        # need some updates after an initial pose to know what "well localised" looks like
+        # (docs/mcl.md, Known gaps), and this test must not lean on the one before.
+        self.start_at_truth()
+        self.driver.nearest_start()
+        self.driver.drive(3.0)
         self.teleport_to(self.kidnap_target(random.Random(1)))
         took = self.drive_until_localised(20.0)
         self.assertIsNotNone(took, "not recovered within 20 s")
@@ -243,7 +269,7 @@ class MclTest(MclFixture):
 
     def test_5_bad_input_is_survived(self):
         # Start from a known pose, so this test does not depend on the ones before it.
-        n = self.set_pose(pose_of(self.truth.latest()))
+        n, _ = self.set_pose_to_truth()
         self.status.wait_for(lambda m: len(m) > n, "the status after the initial pose")
         before = self.status.latest()
         stamp = self.truth.latest().header.stamp

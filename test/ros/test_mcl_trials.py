@@ -35,8 +35,7 @@ class MclTrials(MclFixture):
         ok, times = 0, []
         for k in range(self.trials()):
             rng = random.Random(200 + k)
-            truth = pose_of(self.truth.latest())
-            n = self.set_pose(truth)
+            n, _ = self.set_pose_to_truth()
             self.status.wait_for(lambda m: len(m) > n, "the status after the initial pose")
             self.driver.nearest_start()
             self.driver.drive(3.0)
