@@ -15,6 +15,7 @@ rotation centre), base_link at the axle, chassis_link at the chassis centre, las
 laser's scan plane, camera_link with camera_optical_frame (z forward, x right, y down).
 Every dimension the simulator uses is read back from these files; nothing is repeated.
 """
+import argparse
 import math
 import os
 import sys
@@ -174,7 +175,10 @@ def robot(name, spec):
 
 
 def main():
-    check = "--check" in sys.argv[1:]
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true",
+                    help="fail if the committed URDFs differ from what this script writes")
+    check = ap.parse_args().check
     stale = []
     for name, spec in ROBOTS.items():
         text = robot(name, spec)
