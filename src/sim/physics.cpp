@@ -249,7 +249,121 @@ std::optional<std::string> Physics::overlap(const geometry::Pose2& p) const {
   return std::string();
 }
 
+namespace {
+
+// Entry fraction in [0, 1] of the segment o + t d into the box |p_i| <= h_i, or +inf. A
+// segment that starts inside does not hit it (as Bullet's ray test).
+double rayBox(const btVector3& o, const btVector3& d, const btVector3& h) {
+  if (std::abs(o.x()) <= h.x() && std::abs(o.y()) <= h.y() && std::abs(o.z()) <= h.z()) {
+    return INFINITY;
+  }
+  double t0 = 0.0, t1 = 1.0;
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(d[i]) < 1e-300) {
+      if (o[i] < -h[i] || o[i] > h[i]) return INFINITY;
+      continue;
+    }
+    double a = (-h[i] - o[i]) / d[i], b = (h[i] - o[i]) / d[i];
+    if (a > b) std::swap(a, b);
+    t0 = std::max(t0, a);
+    t1 = std::min(t1, b);
+    if (t0 > t1) return INFINITY;
+  }
+  return t0;
+}
+
+// The same for the cylinder x^2 + y^2 <= r^2, |z| <= hz.
+double rayCylinderZ(const btVector3& o, const btVector3& d, double r, double hz) {
+  if (std::abs(o.z()) <= hz && o.x() * o.x() + o.y() * o.y() <= r * r) return INFINITY;
+  double t0 = 0.0, t1 = 1.0;
+  if (std::abs(d.z()) < 1e-300) {
+    if (o.z() < -hz || o.z() > hz) return INFINITY;
+  } else {
+    double a = (-hz - o.z()) / d.z(), b = (hz - o.z()) / d.z();
+    if (a > b) std::swap(a, b);
+    t0 = std::max(t0, a);
+    t1 = std::min(t1, b);
+  }
+  const double A = d.x() * d.x() + d.y() * d.y();
+  const double B = o.x() * d.x() + o.y() * d.y();
+  const double C = o.x() * o.x() + o.y() * o.y() - r * r;
+  if (A < 1e-300) {
+    if (C > 0.0) return INFINITY;
+  } else {
+    const double disc = B * B - A * C;
+    if (disc < 0.0) return INFINITY;
+    const double q = std::sqrt(disc);
+    t0 = std::max(t0, (-B - q) / A);
+    t1 = std::min(t1, (-B + q) / A);
+  }
+  return t0 <= t1 ? t0 : INFINITY;
+}
+
+// Bullet's broadphase walks the bounding-box tree along the ray; each static solid it meets
+// is tested exactly (boxes and z-cylinders, the only shapes the scene has), which is much
+// cheaper than Bullet's general convex ray cast, and gives the same answer.
+struct ClosestStatic : btBroadphaseRayCallback {
+  ClosestStatic(const btVector3& from, const btVector3& to) : from_(from), delta_(to - from) {
+    const double length = delta_.length();
+    const btVector3 dir = length > 0.0 ? delta_ / length : btVector3(1, 0, 0);
+    m_rayDirectionInverse = btVector3(dir.x() == 0.0 ? BT_LARGE_FLOAT : 1.0 / dir.x(),
+                                      dir.y() == 0.0 ? BT_LARGE_FLOAT : 1.0 / dir.y(),
+                                      dir.z() == 0.0 ? BT_LARGE_FLOAT : 1.0 / dir.z());
+    m_signs[0] = m_rayDirectionInverse[0] < 0.0;
+    m_signs[1] = m_rayDirectionInverse[1] < 0.0;
+    m_signs[2] = m_rayDirectionInverse[2] < 0.0;
+    m_lambda_max = length;
+    length_ = length;
+  }
+
+  bool process(const btBroadphaseProxy* proxy) override {
+    if (!(proxy->m_collisionFilterGroup & kStaticGroup)) return true;
+    const auto* obj = static_cast<const btCollisionObject*>(proxy->m_clientObject);
+    const btTransform inv = obj->getWorldTransform().inverse();
+    const btVector3 o = inv * from_;
+    const btVector3 d = inv.getBasis() * delta_;
+    const btCollisionShape* shape = obj->getCollisionShape();
+    double t = INFINITY;
+    if (shape->getShapeType() == BOX_SHAPE_PROXYTYPE) {
+      t = rayBox(o, d, static_cast<const btBoxShape*>(shape)->getHalfExtentsWithMargin());
+    } else if (shape->getShapeType() == CYLINDER_SHAPE_PROXYTYPE) {
+      const btVector3 h = static_cast<const btCylinderShape*>(shape)->getHalfExtentsWithMargin();
+      t = rayCylinderZ(o, d, h.x(), h.z());
+    } else {  // any other shape: Bullet's general test
+      btCollisionWorld::ClosestRayResultCallback one(from_, from_ + delta_);
+      btTransform a, b;
+      a.setIdentity();
+      b.setIdentity();
+      a.setOrigin(from_);
+      b.setOrigin(from_ + delta_);
+      btCollisionWorld::rayTestSingle(a, b, const_cast<btCollisionObject*>(obj), shape,
+                                      obj->getWorldTransform(), one);
+      if (one.hasHit()) t = one.m_closestHitFraction;
+    }
+    if (t < fraction) {
+      fraction = t;
+      m_lambda_max = t * length_;  // prune the rest of the tree beyond this hit
+    }
+    return true;
+  }
+
+  double fraction = INFINITY;
+
+ private:
+  btVector3 from_, delta_;
+  double length_ = 0.0;
+};
+
+}  // namespace
+
 double Physics::rayCast(const Eigen::Vector3d& from, const Eigen::Vector3d& to) const {
+  const btVector3 f(from.x(), from.y(), from.z()), t(to.x(), to.y(), to.z());
+  ClosestStatic cb(f, t);
+  impl_->world.getBroadphase()->rayTest(f, t, cb);
+  return std::isfinite(cb.fraction) ? cb.fraction : 2.0;
+}
+
+double Physics::rayCastBullet(const Eigen::Vector3d& from, const Eigen::Vector3d& to) const {
   const btVector3 f(from.x(), from.y(), from.z()), t(to.x(), to.y(), to.z());
   btCollisionWorld::ClosestRayResultCallback cb(f, t);
   cb.m_collisionFilterGroup = kRobotGroup;

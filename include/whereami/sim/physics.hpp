@@ -57,6 +57,9 @@ class Physics {
   /// Distance along the segment from `from` to `to` to the first static solid hit, as a
   /// fraction in [0, 1]; a value > 1 when nothing is hit. The robot itself is never hit.
   double rayCast(const Eigen::Vector3d& from, const Eigen::Vector3d& to) const;
+  /// The same through Bullet's general convex ray test (slower; the reference rayCast's
+  /// exact box and cylinder tests are held to).
+  double rayCastBullet(const Eigen::Vector3d& from, const Eigen::Vector3d& to) const;
 
   /// Whether the robot touched a static solid in the last step (in any of its sub-steps), and
   /// which (its name).

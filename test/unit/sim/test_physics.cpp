@@ -2,11 +2,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 #include <stdexcept>
 #include <string>
 
 #include "sim_fixtures.hpp"
 #include "whereami/sim/physics.hpp"
+#include "whereami/sim/world.hpp"
 
 using namespace whereami::sim;
 using whereami::geometry::Pose2;
@@ -34,6 +36,34 @@ TEST(Physics, RayPassesOverALowSolidAndNeverHitsTheRobot) {
   EXPECT_NEAR(p.rayCast({0, 0, 0.3}, {10, 0, 0.3}) * 10, 2.0, 1e-3);  // above: over it
   // From inside the robot's own body outwards: the robot is not an obstacle to its sensors.
   EXPECT_NEAR(p.rayCast({-0.3, 0, 0.1}, {9.7, 0, 0.1}) * 10, 1.2, 1e-3);
+}
+
+TEST(Physics, ExactRayTestsAgreeWithBulletsOnTheShippedWorlds) {
+  // 20,000 seeded rays at laser heights through both shipped worlds (map walls, boxes,
+  // rotated boxes, cylinders, a low bench): the same hits, at the same distances.
+  for (const char* file : {"worlds/arena.yaml", "worlds/office.yaml"}) {
+    const World world = loadWorld(std::string(WHEREAMI_SOURCE_DIR) + "/" + file);
+    const Scene scene = buildScene(world);
+    const Physics p(scene, shippedRobot("benchmark"), PhysicsParams{});
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    int hits = 0;
+    for (int i = 0; i < 10000; ++i) {
+      const Eigen::Vector3d from(world.spawn.x + 8.0 * (u(rng) - 0.5),
+                                 world.spawn.y + 8.0 * (u(rng) - 0.5), 0.05 + 0.4 * u(rng));
+      const double a = 2.0 * M_PI * u(rng);
+      const Eigen::Vector3d to = from + 30.0 * Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
+      const double exact = p.rayCast(from, to), bullet = p.rayCastBullet(from, to);
+      SCOPED_TRACE(std::string(file) + " ray " + std::to_string(i));
+      if (bullet > 1.0) {
+        EXPECT_GT(exact, 1.0);
+      } else {
+        ++hits;
+        EXPECT_NEAR(exact * 30.0, bullet * 30.0, 1e-3);
+      }
+    }
+    EXPECT_GT(hits, 5000) << file;
+  }
 }
 
 TEST(Physics, DrivesStraightWithoutObstacles) {
