@@ -90,9 +90,16 @@ class EkfNode {
     try {
       readParams(pnh_, &params_);
       localiser_ = std::make_unique<ekf::EkfLocaliser>(params_.localiser);
-      if (!params_.world.empty()) loadLandmarks(params_.world);
+      std::optional<whereami::sim::World> world;
+      if (!params_.world.empty()) {
+        world = whereami::sim::loadWorld(params_.world);
+        setLandmarks(*world, params_.world);
+      }
       if (!params_.initial_pose_world.empty()) {
-        const Pose2 spawn = whereami::sim::loadWorld(params_.initial_pose_world).spawn;
+        // The bring-up names the same file for both: read it once.
+        const Pose2 spawn = world && params_.initial_pose_world == params_.world
+                                ? world->spawn
+                                : whereami::sim::loadWorld(params_.initial_pose_world).spawn;
         params_.initial_pose_x = spawn.x;
         params_.initial_pose_y = spawn.y;
         params_.initial_pose_a = spawn.yaw;
@@ -130,8 +137,7 @@ class EkfNode {
   }
 
  private:
-  void loadLandmarks(const std::string& path) {
-    const whereami::sim::World world = whereami::sim::loadWorld(path);
+  void setLandmarks(const whereami::sim::World& world, const std::string& path) {
     try {
       localiser_->setLandmarks(ekf::landmarksFromWorld(world, params_.localiser.detector));
     } catch (const std::invalid_argument& e) {

@@ -251,6 +251,17 @@ std::optional<std::string> Physics::overlap(const geometry::Pose2& p) const {
 
 namespace {
 
+// Narrows [t0, t1] to the fractions of the segment o + t d with -h <= coordinate <= h along
+// one axis (o, d that axis's components); false when none is left.
+bool slab(double o, double d, double h, double* t0, double* t1) {
+  if (std::abs(d) < 1e-300) return o >= -h && o <= h;
+  double a = (-h - o) / d, b = (h - o) / d;
+  if (a > b) std::swap(a, b);
+  *t0 = std::max(*t0, a);
+  *t1 = std::min(*t1, b);
+  return *t0 <= *t1;
+}
+
 // Entry fraction in [0, 1] of the segment o + t d into the box |p_i| <= h_i, or +inf. A
 // segment that starts inside does not hit it (as Bullet's ray test).
 double rayBox(const btVector3& o, const btVector3& d, const btVector3& h) {
@@ -259,15 +270,7 @@ double rayBox(const btVector3& o, const btVector3& d, const btVector3& h) {
   }
   double t0 = 0.0, t1 = 1.0;
   for (int i = 0; i < 3; ++i) {
-    if (std::abs(d[i]) < 1e-300) {
-      if (o[i] < -h[i] || o[i] > h[i]) return INFINITY;
-      continue;
-    }
-    double a = (-h[i] - o[i]) / d[i], b = (h[i] - o[i]) / d[i];
-    if (a > b) std::swap(a, b);
-    t0 = std::max(t0, a);
-    t1 = std::min(t1, b);
-    if (t0 > t1) return INFINITY;
+    if (!slab(o[i], d[i], h[i], &t0, &t1)) return INFINITY;
   }
   return t0;
 }
@@ -276,14 +279,7 @@ double rayBox(const btVector3& o, const btVector3& d, const btVector3& h) {
 double rayCylinderZ(const btVector3& o, const btVector3& d, double r, double hz) {
   if (std::abs(o.z()) <= hz && o.x() * o.x() + o.y() * o.y() <= r * r) return INFINITY;
   double t0 = 0.0, t1 = 1.0;
-  if (std::abs(d.z()) < 1e-300) {
-    if (o.z() < -hz || o.z() > hz) return INFINITY;
-  } else {
-    double a = (-hz - o.z()) / d.z(), b = (hz - o.z()) / d.z();
-    if (a > b) std::swap(a, b);
-    t0 = std::max(t0, a);
-    t1 = std::min(t1, b);
-  }
+  if (!slab(o.z(), d.z(), hz, &t0, &t1)) return INFINITY;
   const double A = d.x() * d.x() + d.y() * d.y();
   const double B = o.x() * d.x() + o.y() * d.y();
   const double C = o.x() * o.x() + o.y() * o.y() - r * r;
