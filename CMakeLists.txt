@@ -34,6 +34,7 @@ add_library(whereami_core STATIC
   src/map/occupancy_grid.cpp
   src/map/map_loader.cpp
   src/map/distance_transform.cpp
+  src/map/cells.cpp
   src/sim/robot_model.cpp
   src/sim/world.cpp
   src/sim/physics.cpp
@@ -168,7 +169,8 @@ if(CATKIN_ENABLE_TESTING)
   endfunction()
   whereami_core_gtest(test_map_loader
     test/unit/map/test_map_loader.cpp
-    test/unit/map/test_occupancy_grid.cpp)
+    test/unit/map/test_occupancy_grid.cpp
+    test/unit/map/test_cells.cpp)
   whereami_core_gtest(test_sim
     test/unit/sim/test_robot_model.cpp
     test/unit/sim/test_world.cpp

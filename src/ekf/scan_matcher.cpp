@@ -11,8 +11,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "whereami/map/cells.hpp"
 #include "whereami/map/distance_transform.hpp"
-#include "whereami/mcl/likelihood_map.hpp"
 
 namespace whereami::ekf {
 
@@ -129,20 +129,13 @@ ScanMatchMap::ScanMatchMap(const map::OccupancyGrid& grid, const ScanMatchMapPar
   // occupied to unknown, from being a second surface the scan could fit one wall's thickness
   // away.
   const std::size_t n = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
-  std::vector<std::uint8_t> is_free(n), is_occupied(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const int8_t v = grid.data()[i];
-    is_free[i] = v >= 0 && v < mcl::LikelihoodMap::kFreeBelow;
-    is_occupied[i] = v >= mcl::LikelihoodMap::kOccupiedFrom;
-  }
-  const std::vector<float> to_occupied = map::distanceTo(width_, height_, is_occupied);
-  const std::vector<float> to_free = map::distanceTo(width_, height_, is_free);
-  occupied_ = is_occupied;
+  const std::vector<std::uint8_t> is_free = map::cellMask(grid, map::CellClass::kFree);
+  occupied_ = map::cellMask(grid, map::CellClass::kOccupied);
+  const std::vector<float> to_occupied =
+      map::distanceToSurface(width_, height_, occupied_, resolution_);
+  const std::vector<float> to_free = map::distanceToSurface(width_, height_, is_free, resolution_);
   field_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const float cells = is_free[i] ? to_occupied[i] - 0.5f : -(to_free[i] - 0.5f);
-    field_[i] = static_cast<float>(cells * resolution_);
-  }
+  for (std::size_t i = 0; i < n; ++i) field_[i] = is_free[i] ? to_occupied[i] : -to_free[i];
 
   // Level 0: the score of each cell. Cells touching the surface (|s| = half a cell on either
   // side of it) score the full 255, since a beam's end point on the face lands in one or the

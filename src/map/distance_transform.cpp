@@ -24,4 +24,12 @@ std::vector<float> distanceTo(int width, int height, const std::vector<std::uint
   return out;
 }
 
+std::vector<float> distanceToSurface(int width, int height,
+                                     const std::vector<std::uint8_t>& in_region,
+                                     double resolution) {
+  std::vector<float> out = distanceTo(width, height, in_region);
+  for (float& d : out) d = static_cast<float>(std::max(0.0f, d - 0.5f) * resolution);
+  return out;
+}
+
 }  // namespace whereami::map

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "whereami/map/cells.hpp"
 #include "whereami/map/distance_transform.hpp"
 
 namespace whereami::mcl {
@@ -21,28 +22,25 @@ LikelihoodMap::LikelihoodMap(const map::OccupancyGrid& grid) {
   origin_ = grid.origin();
   origin_inverse_ = origin_.inverse();
 
-  const std::size_t n = static_cast<std::size_t>(width_) * height_;
-  std::vector<uint8_t> occupied(n), not_free(n);
+  // Distance to the obstacles' surface, and inside an obstacle its depth below the surface
+  // (half a cell from the centre of a cell on either side of a face). An end point on a wall's
+  // face then scores the same on either side of it, so the model has no pull into walls
+  // (measuring to the occupied cells' centres biases the estimate by up to a cell towards what
+  // the laser sees).
+  const std::vector<std::uint8_t> occupied = map::cellMask(grid, map::CellClass::kOccupied);
+  const std::vector<std::uint8_t> free = map::cellMask(grid, map::CellClass::kFree);
+  const std::size_t n = occupied.size();
+  std::vector<std::uint8_t> not_occupied(n), not_free(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const int8_t v = grid.data()[i];
-    const bool free = v >= 0 && v < kFreeBelow;
-    occupied[i] = v >= kOccupiedFrom;
-    not_free[i] = !free;
-    if (free) free_cells_.push_back(static_cast<std::uint32_t>(i));
+    not_occupied[i] = !occupied[i];
+    not_free[i] = !free[i];
+    if (free[i]) free_cells_.push_back(static_cast<std::uint32_t>(i));
   }
-  // Distance to the obstacles' surface, and inside an obstacle its depth below the surface:
-  // centre-to-centre distances less half a cell. An end point on a wall's face then scores the
-  // same on either side of it, so the model has no pull into walls (measuring to the occupied
-  // cells' centres biases the estimate by up to a cell towards what the laser sees).
-  const std::vector<float> outside = map::distanceTo(width_, height_, occupied);
-  std::vector<uint8_t> not_occupied(n);
-  for (std::size_t i = 0; i < n; ++i) not_occupied[i] = !occupied[i];
-  const std::vector<float> inside = map::distanceTo(width_, height_, not_occupied);
+  const std::vector<float> outside = map::distanceToSurface(width_, height_, occupied, resolution_);
+  const std::vector<float> inside =
+      map::distanceToSurface(width_, height_, not_occupied, resolution_);
   obstacle_distance_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const float cells = occupied[i] ? inside[i] : outside[i];
-    obstacle_distance_[i] = static_cast<float>(std::max(0.0f, cells - 0.5f) * resolution_);
-  }
+  for (std::size_t i = 0; i < n; ++i) obstacle_distance_[i] = occupied[i] ? inside[i] : outside[i];
   free_distance_ = map::distanceTo(width_, height_, not_free);
   // Beyond the grid's edge counts as not free, so ray casts never leap past it.
   for (int cy = 0; cy < height_; ++cy) {

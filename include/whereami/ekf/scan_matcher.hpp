@@ -74,10 +74,11 @@ struct ScanMatchMapParams {
 void validate(const ScanMatchMapParams& params);
 
 /// What the matcher needs of one map, precomputed: the signed distance field and the coarse
-/// score pyramid. Cells are classed by mcl::LikelihoodMap's rule (free below 20, occupied from
-/// 65). The field is positive in free cells (the distance to the occupied cells' surface) and
-/// negative in all others (the depth below the free cells' boundary), so it crosses zero only
-/// on surfaces a laser in free space can see, never on a wall's outer face.
+/// score pyramid. Cells are classed by map::classify (map/cells.hpp: free below 20, occupied
+/// from 65), as the MCL classes them. The field is positive in free cells (the distance to the
+/// occupied cells' surface) and negative in all others (the depth below the free cells'
+/// boundary), so it crosses zero only on surfaces a laser in free space can see, never on a
+/// wall's outer face.
 class ScanMatchMap {
  public:
   /// The maximum of the coarse score over the 2^level x 2^level cells whose lowest corner is a

@@ -1,4 +1,4 @@
-// Exact Euclidean distance transform of a grid mask, shared by the MCL's likelihood field and
+// Exact Euclidean distance transforms of a grid mask, shared by the MCL's likelihood field and
 // the EKF's scan-matching field.
 #pragma once
 
@@ -12,5 +12,14 @@ namespace whereami::map {
 /// (DIST_MASK_PRECISE, Felzenszwalb & Huttenlocher), exact. With no target cell at all every
 /// distance is large.
 std::vector<float> distanceTo(int width, int height, const std::vector<std::uint8_t>& is_target);
+
+/// Metres from the centre of every cell of a row-major width x height grid of `resolution` m
+/// cells to the surface of the region where `in_region` is non-zero: the centre-to-centre
+/// distance to the nearest region cell (as distanceTo) less half a cell, times `resolution`;
+/// never negative, so 0 inside the region. A cell touching the surface is half a cell from it.
+/// The depth of a cell below the surface of a region is the same function of the region's
+/// complement. With no region cell at all every distance is large.
+std::vector<float> distanceToSurface(int width, int height,
+                                     const std::vector<std::uint8_t>& in_region, double resolution);
 
 }  // namespace whereami::map

@@ -1,14 +1,14 @@
 // The map as the localiser reads it, precomputed once per map:
 //  - for every cell, the distance from its centre to the surface of the nearest occupied
-//    cells, or inside them the depth below that surface (exact Euclidean distance transforms,
-//    OpenCV's DIST_MASK_PRECISE, i.e. Felzenszwalb & Huttenlocher, of the centre-to-centre
-//    distances, less half a cell), for the likelihood-field models;
+//    cells, or inside them the depth below that surface (map::distanceToSurface: exact Euclidean
+//    distance transforms, OpenCV's DIST_MASK_PRECISE, i.e. Felzenszwalb & Huttenlocher, of the
+//    centre-to-centre distances, less half a cell), for the likelihood-field models;
 //  - the distance from every cell to the nearest cell that is not free (occupied or unknown),
 //    which lets the beam model's ray casts leap through open space ("sphere tracing") and walk
 //    cell by cell only near obstacles, with the same result as a cell-by-cell traversal;
 //  - the list of free cells, for uniform (global) sampling.
-// Cells: free when 0 <= value < 20, occupied when value >= 65, unknown otherwise (map_server's
-// default thresholds 0.196 / 0.65, so trinary and scale maps read the same).
+// Cells are classed by map::classify with its default thresholds (map/cells.hpp: free when
+// 0 <= value < 20, occupied when value >= 65, unknown otherwise).
 #pragma once
 
 #include <cstdint>
@@ -22,9 +22,6 @@ namespace whereami::mcl {
 
 class LikelihoodMap {
  public:
-  static constexpr int8_t kFreeBelow = 20;     ///< a cell value in [0, 20) is free
-  static constexpr int8_t kOccupiedFrom = 65;  ///< a cell value >= 65 is occupied
-
   LikelihoodMap() = default;
   /// Precompute from `grid`. Throws std::invalid_argument for an empty grid or a resolution
   /// that is not positive.
