@@ -100,7 +100,7 @@ generate_dynamic_reconfigure_options(cfg/MCL.cfg)
 catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
 
 add_library(whereami_ros STATIC src/ros/conversions.cpp src/ros/laser_scan.cpp
-  src/ros/localiser_io.cpp)
+  src/ros/localiser_io.cpp src/ros/frames.cpp)
 set_target_properties(whereami_ros PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(whereami_ros PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -194,7 +194,8 @@ if(CATKIN_ENABLE_TESTING)
     test/unit/ekf/test_landmarks.cpp
     test/unit/ekf/test_ekf_localiser.cpp)
 
-  catkin_add_gtest(test_conversions test/unit/ros/test_conversions.cpp)
+  catkin_add_gtest(test_conversions test/unit/ros/test_conversions.cpp
+    test/unit/ros/test_frames.cpp)
   target_link_libraries(test_conversions whereami_ros gtest_main)
   target_compile_options(test_conversions PRIVATE ${WHEREAMI_WARNINGS})
 

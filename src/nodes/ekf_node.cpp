@@ -14,17 +14,14 @@
 #include <sensor_msgs/LaserScan.h>
 #include <tf2/LinearMath/Matrix3x3.h>
 #include <tf2/LinearMath/Quaternion.h>
-#include <tf2/exceptions.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/message_filter.h>
-#include <tf2_ros/transform_broadcaster.h>
 #include <tf2_ros/transform_listener.h>
 #include <whereami/LocaliserStatus.h>
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <iostream>
-#include <map>
 #include <memory>
 #include <optional>
 #include <set>
@@ -33,6 +30,7 @@
 #include "whereami/ekf/ekf_localiser.hpp"
 #include "whereami/ekf/ekf_params.hpp"
 #include "whereami/ros/conversions.hpp"
+#include "whereami/ros/frames.hpp"
 #include "whereami/ros/laser_scan.hpp"
 #include "whereami/ros/localiser_io.hpp"
 #include "whereami/sim/world.hpp"
@@ -42,6 +40,7 @@ namespace {
 using whereami::geometry::Pose2;
 namespace ekf = whereami::ekf;
 namespace conv = whereami::ros_conv;
+using TimeStep = conv::TimeJumpDetector::Step;
 
 /// Read every parameter of the table that is set; throws std::invalid_argument naming a
 /// parameter of the wrong type or sign.
@@ -86,7 +85,7 @@ bool finite(const Pose2& p) {
 
 class EkfNode {
  public:
-  EkfNode() : pnh_("~"), tf_listener_(tf_buffer_) {
+  EkfNode() : pnh_("~"), tf_listener_(tf_buffer_), mounts_(tf_buffer_, "ekf") {
     try {
       readParams(pnh_, &params_);
       localiser_ = std::make_unique<ekf::EkfLocaliser>(params_.localiser);
@@ -199,7 +198,7 @@ class EkfNode {
       return;
     }
     localiser_->resetOdometry();
-    have_transform_ = false;
+    map_odom_.invalidate();
     ROS_INFO("ekf: initialised at (%.2f, %.2f, %.2f)", pose.x, pose.y, pose.yaw);
   }
 
@@ -207,59 +206,30 @@ class EkfNode {
   /// Time jumped back (a world reset), seen on the odometry stream: forget the odometry
   /// reference, tf and the monitor's history.
   void checkTime(const ros::Time& stamp) {
-    if (!last_stamp_.isZero() && stamp + ros::Duration(1.0) < last_stamp_) {
-      ROS_WARN("ekf: time jumped back (%.3f s -> %.3f s); odometry reference and tf cache reset",
-               last_stamp_.toSec(), stamp.toSec());
-      tf_buffer_.clear();
-      mounts_.clear();
-      localiser_->resetOdometry();
-      have_transform_ = false;
-      last_stamp_ = stamp;
-      last_odom_stamp_ = last_tf_stamp_ = ros::Time();
-      last_scan_.reset();
-    }
-    if (stamp > last_stamp_) last_stamp_ = stamp;
+    if (odom_time_.observe(stamp) != TimeStep::kJumpedBack) return;
+    ROS_WARN("ekf: time jumped back (%.3f s -> %.3f s); odometry reference and tf cache reset",
+             odom_time_.jumpedFrom().toSec(), stamp.toSec());
+    tf_buffer_.clear();
+    mounts_.clear();
+    localiser_->resetOdometry();
+    map_odom_.reset();
+    last_odom_stamp_ = ros::Time();
+    last_scan_.reset();
   }
 
   /// A scan or image more than a second behind the odometry is dropped (not a time jump: a
   /// late sensor must not reset the filter).
   bool stale(const ros::Time& stamp, const char* what) {
-    if (last_stamp_.isZero() || (last_stamp_ - stamp).toSec() <= 1.0) return false;
+    const ros::Time& latest = odom_time_.latest();
+    if (latest.isZero() || (latest - stamp).toSec() <= 1.0) return false;
     ROS_WARN_THROTTLE(10.0, "ekf: %s %.2f s behind the odometry dropped", what,
-                      (last_stamp_ - stamp).toSec());
+                      (latest - stamp).toSec());
     return true;
   }
 
   bool baseInOdom(const ros::Time& stamp, Pose2* pose, const char* what) {
-    try {
-      *pose = conv::fromTransformMsg(
-          tf_buffer_.lookupTransform(params_.odom_frame_id, params_.base_frame_id, stamp)
-              .transform);
-      return true;
-    } catch (const tf2::TransformException& e) {
-      ROS_WARN_THROTTLE(5.0, "ekf: no odometry %s <- %s at the %s's time: %s",
-                        params_.odom_frame_id.c_str(), params_.base_frame_id.c_str(), what,
-                        e.what());
-      return false;
-    }
-  }
-
-  /// The transform base <- `frame` at `stamp` (cached: mounts are fixed), or false.
-  bool mountOf(const std::string& frame, const ros::Time& stamp, geometry_msgs::Transform* t) {
-    auto it = mounts_.find(frame);
-    if (it != mounts_.end()) {
-      *t = it->second;
-      return true;
-    }
-    try {
-      *t = tf_buffer_.lookupTransform(params_.base_frame_id, frame, stamp).transform;
-    } catch (const tf2::TransformException& e) {
-      ROS_WARN_THROTTLE(5.0, "ekf: no transform %s <- %s: %s; input skipped",
-                        params_.base_frame_id.c_str(), frame.c_str(), e.what());
-      return false;
-    }
-    mounts_[frame] = *t;
-    return true;
+    return conv::baseInOdomAt(tf_buffer_, params_.odom_frame_id, params_.base_frame_id, stamp,
+                              "ekf", what, pose);
   }
 
   void onOdom(const nav_msgs::Odometry::ConstPtr& msg) {
@@ -302,7 +272,7 @@ class EkfNode {
     }
     geometry_msgs::Transform mount_tf;
     Pose2 base_in_odom;
-    if (!mountOf(scan->header.frame_id, stamp, &mount_tf) ||
+    if (!mounts_.lookup(params_.base_frame_id, scan->header.frame_id, stamp, "scan", &mount_tf) ||
         !baseInOdom(stamp, &base_in_odom, "scan")) {
       ++skipped_scans_;
       return;
@@ -377,7 +347,7 @@ class EkfNode {
     }
     geometry_msgs::Transform mount_tf;
     Pose2 base_in_odom;
-    if (!mountOf(img->header.frame_id, stamp, &mount_tf) ||
+    if (!mounts_.lookup(params_.base_frame_id, img->header.frame_id, stamp, "image", &mount_tf) ||
         !baseInOdom(stamp, &base_in_odom, "image")) {
       ++skipped_images_;
       return;
@@ -429,8 +399,7 @@ class EkfNode {
       ROS_ERROR_THROTTLE(10.0, "ekf: the estimate is not finite; nothing published");
       return;
     }
-    odom_in_map_ = pose.compose(base_in_odom.inverse());
-    have_transform_ = true;
+    map_odom_.update(pose, base_in_odom);
     geometry_msgs::PoseWithCovarianceStamped m;
     m.header.stamp = stamp;
     m.header.frame_id = params_.global_frame_id;
@@ -445,15 +414,9 @@ class EkfNode {
     const bool odom_flowing =
         !last_odom_stamp_.isZero() && std::fabs((stamp - last_odom_stamp_).toSec()) < 0.5;
     if (from_odom) last_odom_stamp_ = stamp;
-    const ros::Time tf_stamp = stamp + ros::Duration(params_.transform_tolerance);
-    if (params_.publish_tf && (from_odom || !odom_flowing) && tf_stamp > last_tf_stamp_) {
-      last_tf_stamp_ = tf_stamp;
-      geometry_msgs::TransformStamped t;
-      t.header.stamp = tf_stamp;
-      t.header.frame_id = params_.global_frame_id;
-      t.child_frame_id = params_.odom_frame_id;
-      t.transform = conv::toTransformMsg(odom_in_map_);
-      tf_broadcaster_.sendTransform(t);
+    if (params_.publish_tf && (from_odom || !odom_flowing)) {
+      map_odom_.send(stamp, ros::Duration(params_.transform_tolerance), params_.global_frame_id,
+                     params_.odom_frame_id);
     }
   }
 
@@ -481,20 +444,19 @@ class EkfNode {
   ros::NodeHandle nh_, pnh_;
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
-  tf2_ros::TransformBroadcaster tf_broadcaster_;
+  conv::MapOdomBroadcaster map_odom_;
+  conv::MountCache mounts_;
   ekf::EkfNodeParams params_;
   std::unique_ptr<ekf::EkfLocaliser> localiser_;
   std::string fatal_;
   std::optional<geometry_msgs::PoseWithCovarianceStamped> pending_initial_pose_;
   std::optional<ekf::PinholeIntrinsics> intrinsics_;
-  std::map<std::string, geometry_msgs::Transform> mounts_;
   sensor_msgs::LaserScan::ConstPtr last_scan_;
   ekf::LaserRanges last_laser_;
   Pose2 last_scan_base_in_odom_;
   std::vector<uint8_t> rgb_;
-  Pose2 odom_in_map_;
-  bool have_transform_ = false;
-  ros::Time last_stamp_, last_odom_stamp_, last_tf_stamp_;
+  conv::TimeJumpDetector odom_time_;
+  ros::Time last_odom_stamp_;
   uint32_t updates_ = 0, skipped_scans_ = 0, skipped_images_ = 0;
   double update_time_ = 0.0;
 

@@ -13,11 +13,9 @@
 #include <ros/ros.h>
 #include <sensor_msgs/LaserScan.h>
 #include <std_srvs/Empty.h>
-#include <tf2/exceptions.h>
 #include <tf2_geometry_msgs/tf2_geometry_msgs.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/message_filter.h>
-#include <tf2_ros/transform_broadcaster.h>
 #include <tf2_ros/transform_listener.h>
 #include <whereami/LocaliserStatus.h>
 #include <whereami/MCLConfig.h>
@@ -27,12 +25,12 @@
 #include <boost/optional.hpp>
 #include <cmath>
 #include <iostream>
-#include <map>
 #include <memory>
 #include <string>
 
 #include "whereami/mcl/mcl.hpp"
 #include "whereami/ros/conversions.hpp"
+#include "whereami/ros/frames.hpp"
 #include "whereami/ros/laser_scan.hpp"
 #include "whereami/ros/localiser_io.hpp"
 #include "whereami/sim/world.hpp"
@@ -42,6 +40,7 @@ namespace {
 using whereami::geometry::Pose2;
 namespace mcl = whereami::mcl;
 namespace conv = whereami::ros_conv;
+using TimeStep = conv::TimeJumpDetector::Step;
 
 /// The filter's parameters from a dynamic_reconfigure config (the one place they are read).
 mcl::MclParams toParams(const whereami::MCLConfig& c) {
@@ -102,9 +101,20 @@ mcl::MclParams toParams(const whereami::MCLConfig& c) {
   return p;
 }
 
+void warnIfNotLevel(const std::string& frame, const geometry_msgs::Transform& laser_in_base) {
+  if (!conv::laserMountFrom(laser_in_base).level) {
+    ROS_WARN("mcl: the laser '%s' is not level with the base; its beams are projected",
+             frame.c_str());
+  }
+}
+
 class MclNode {
  public:
-  MclNode() : pnh_("~"), tf_listener_(tf_buffer_), reconfigure_(pnh_) {
+  MclNode()
+      : pnh_("~"),
+        tf_listener_(tf_buffer_),
+        mounts_(tf_buffer_, "mcl", warnIfNotLevel),
+        reconfigure_(pnh_) {
     seed_ = static_cast<std::uint64_t>(pnh_.param("seed", 1));
     use_map_topic_ = pnh_.param("use_map_topic", true);
     first_map_only_ = pnh_.param("first_map_only", false);
@@ -214,7 +224,7 @@ class MclNode {
       }
       filter_->resetOdometry();
     }
-    have_transform_ = false;
+    map_odom_.invalidate();
     publishCloud(ros::Time::now());
     return true;
   }
@@ -247,7 +257,7 @@ class MclNode {
     // reference, or the motion since the last update would be applied on top (as amcl).
     filter_->resetOdometry();
     ROS_INFO("mcl: initialised at (%.2f, %.2f, %.2f)", pose.x, pose.y, pose.yaw);
-    have_transform_ = false;
+    map_odom_.invalidate();
     publishCloud(ros::Time::now());
   }
 
@@ -258,7 +268,7 @@ class MclNode {
     }
     filter_->globalLocalisation();
     ROS_INFO("mcl: global localisation with %zu particles", filter_->particles().size());
-    have_transform_ = false;
+    map_odom_.invalidate();
     publishCloud(ros::Time::now());
     return true;
   }
@@ -276,45 +286,23 @@ class MclNode {
     return true;
   }
 
-  bool laserMount(const std::string& frame, const ros::Time& stamp, conv::LaserMount* mount) {
-    auto it = mounts_.find(frame);
-    if (it != mounts_.end()) {
-      *mount = it->second;
-      return true;
-    }
-    try {
-      const auto t = tf_buffer_.lookupTransform(config_.base_frame_id, frame, stamp);
-      *mount = conv::laserMountFrom(t.transform);
-    } catch (const tf2::TransformException& e) {
-      ROS_WARN_THROTTLE(5.0, "mcl: no transform %s <- %s: %s; scan skipped",
-                        config_.base_frame_id.c_str(), frame.c_str(), e.what());
-      return false;
-    }
-    if (!mount->level) {
-      ROS_WARN("mcl: the laser '%s' is not level with the base; its beams are projected",
-               frame.c_str());
-    }
-    mounts_[frame] = *mount;
-    return true;
-  }
-
   void onScan(const sensor_msgs::LaserScan::ConstPtr& scan) {
     const ros::Time stamp = scan->header.stamp;
-    if (!last_scan_stamp_.isZero() && stamp + ros::Duration(1.0) < last_scan_stamp_) {
+    const TimeStep step = scan_time_.observe(stamp);
+    if (step == TimeStep::kJumpedBack) {
       ROS_WARN("mcl: time jumped back (%.3f s -> %.3f s); odometry reference and tf cache reset",
-               last_scan_stamp_.toSec(), stamp.toSec());
+               scan_time_.jumpedFrom().toSec(), stamp.toSec());
       tf_buffer_.clear();
       mounts_.clear();
       filter_->resetOdometry();
-      have_transform_ = false;
-    } else if (!last_scan_stamp_.isZero() && stamp < last_scan_stamp_) {
+      map_odom_.reset();
+    } else if (step == TimeStep::kBehind) {
       // A scan the tf filter released late, behind one already used (it happens at start-up,
       // when tf comes after the scans): not a time jump, just too old to use.
       ROS_DEBUG_THROTTLE(10.0, "mcl: scan %.3f s behind the last one skipped",
-                         (last_scan_stamp_ - stamp).toSec());
+                         (scan_time_.latest() - stamp).toSec());
       return;
     }
-    last_scan_stamp_ = stamp;
     const std::string bad = conv::checkScan(*scan);
     if (!bad.empty()) {
       ++skipped_scans_;
@@ -326,22 +314,16 @@ class MclNode {
       ROS_WARN_THROTTLE(10.0, "mcl: no map yet; scans ignored");
       return;
     }
-    conv::LaserMount mount;
-    if (!laserMount(scan->header.frame_id, stamp, &mount)) {
-      ++skipped_scans_;
-      return;
-    }
+    geometry_msgs::Transform laser_in_base;
     Pose2 base_in_odom;
-    try {
-      base_in_odom = conv::fromTransformMsg(
-          tf_buffer_.lookupTransform(config_.odom_frame_id, config_.base_frame_id, stamp)
-              .transform);
-    } catch (const tf2::TransformException& e) {
+    if (!mounts_.lookup(config_.base_frame_id, scan->header.frame_id, stamp, "scan",
+                        &laser_in_base) ||
+        !conv::baseInOdomAt(tf_buffer_, config_.odom_frame_id, config_.base_frame_id, stamp, "mcl",
+                            "scan", &base_in_odom)) {
       ++skipped_scans_;
-      ROS_WARN_THROTTLE(5.0, "mcl: no odometry %s <- %s at the scan's time: %s",
-                        config_.odom_frame_id.c_str(), config_.base_frame_id.c_str(), e.what());
       return;
     }
+    const conv::LaserMount mount = conv::laserMountFrom(laser_in_base);
     std::size_t dropped = 0;
     const auto limits = conv::scanLimits(*scan, config_.laser_min_range, config_.laser_max_range,
                                          config_.laser_max_beams);
@@ -361,21 +343,14 @@ class MclNode {
       ++updates_;
       update_time_ = took;
       last_injected_ = r.injected;
-      const auto& e = filter_->estimate();
-      // map <- odom = (map <- base) * (odom <- base)^-1 at the scan's time.
-      odom_in_map_ = e.pose.compose(base_in_odom.inverse());
-      have_transform_ = true;
+      map_odom_.update(filter_->estimate().pose, base_in_odom);
       publishPose(stamp);
       publishCloud(stamp);
       publishStatus(stamp);
     }
-    if (have_transform_ && config_.tf_broadcast) {
-      geometry_msgs::TransformStamped t;
-      t.header.stamp = stamp + ros::Duration(config_.transform_tolerance);
-      t.header.frame_id = config_.global_frame_id;
-      t.child_frame_id = config_.odom_frame_id;
-      t.transform = conv::toTransformMsg(odom_in_map_);
-      tf_broadcaster_.sendTransform(t);
+    if (config_.tf_broadcast) {
+      map_odom_.send(stamp, ros::Duration(config_.transform_tolerance), config_.global_frame_id,
+                     config_.odom_frame_id);
     }
     savePose(stamp, base_in_odom);
   }
@@ -430,14 +405,15 @@ class MclNode {
   /// Store where the robot is now, (map <- odom) * (odom <- base) at this scan, as amcl does:
   /// the last filter update's estimate lags by up to update_min_d / update_min_a.
   void savePose(const ros::Time& stamp, const Pose2& base_in_odom) {
-    if (config_.save_pose_rate <= 0.0 || !have_transform_ || !filter_->estimate().valid) return;
+    if (config_.save_pose_rate <= 0.0 || !map_odom_.haveTransform() || !filter_->estimate().valid)
+      return;
     if (!last_save_.isZero() && (stamp - last_save_).toSec() < 1.0 / config_.save_pose_rate &&
         stamp >= last_save_) {
       return;
     }
     last_save_ = stamp;
     const auto& e = filter_->estimate();
-    const Pose2 now = odom_in_map_.compose(base_in_odom);
+    const Pose2 now = map_odom_.odomInMap().compose(base_in_odom);
     initial_pose_ = now;
     initial_cov_ = Eigen::Matrix3d::Zero();
     for (int i = 0; i < 3; ++i) initial_cov_(i, i) = e.covariance(i, i);
@@ -453,7 +429,8 @@ class MclNode {
   ros::NodeHandle nh_, pnh_;
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
-  tf2_ros::TransformBroadcaster tf_broadcaster_;
+  conv::MapOdomBroadcaster map_odom_;
+  conv::MountCache mounts_;
   dynamic_reconfigure::Server<whereami::MCLConfig> reconfigure_;
   whereami::MCLConfig config_;
   mcl::MclParams params_;
@@ -461,13 +438,12 @@ class MclNode {
   std::string fatal_;
   std::uint64_t seed_ = 1;
   bool use_map_topic_ = false, first_map_only_ = false;
-  bool have_map_ = false, force_update_ = false, have_transform_ = false;
+  bool have_map_ = false, force_update_ = false;
   Pose2 initial_pose_;
   Eigen::Matrix3d initial_cov_ = Eigen::Matrix3d::Zero();
   boost::optional<geometry_msgs::PoseWithCovarianceStamped> pending_initial_pose_;
-  std::map<std::string, conv::LaserMount> mounts_;
-  Pose2 odom_in_map_;
-  ros::Time last_scan_stamp_, last_save_;
+  conv::TimeJumpDetector scan_time_;
+  ros::Time last_save_;
   uint32_t updates_ = 0, skipped_scans_ = 0;
   std::size_t last_injected_ = 0;
   double update_time_ = 0.0;
