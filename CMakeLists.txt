@@ -22,6 +22,7 @@ set(WHEREAMI_WARNINGS -Wall -Wextra)
 find_package(yaml-cpp REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(ompl REQUIRED)  # OMPL_INCLUDE_DIRS, OMPL_LIBRARIES (libompl-dev 1.5)
 find_package(PkgConfig REQUIRED)
 # Bullet's double-precision build: positions of a few tens of metres integrated over hours of
 # simulated time keep sub-millimetre accuracy.
@@ -57,13 +58,25 @@ add_library(whereami_core STATIC
   src/ekf/landmarks.cpp
   src/ekf/ekf_localiser.cpp
   src/ekf/ekf_params.cpp
+  src/nav/costmap.cpp
+  src/nav/footprint.cpp
+  src/nav/layers.cpp
+  src/nav/astar.cpp
+  src/nav/controller.cpp
+  src/nav/dwa.cpp
+  src/nav/rpp.cpp
+  src/nav/ompl_planner.cpp
+  src/nav/supervisor.cpp
+  src/nav/nav_params.cpp
 )
 target_include_directories(whereami_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_include_directories(whereami_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_include_directories(whereami_core SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
 target_link_libraries(whereami_core
   PUBLIC yaml-cpp ${OpenCV_LIBS} Eigen3::Eigen
   PRIVATE PkgConfig::BULLET PkgConfig::URDFDOM PkgConfig::OSMESA)
+target_link_libraries(whereami_core PRIVATE ${OMPL_LIBRARIES})
 target_compile_options(whereami_core PRIVATE ${WHEREAMI_WARNINGS})
 set_target_properties(whereami_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
@@ -92,8 +105,12 @@ find_package(catkin REQUIRED COMPONENTS
   message_filters
   dynamic_reconfigure
   message_generation
+  move_base_msgs
+  actionlib
+  actionlib_msgs
+  map_msgs
 )
-add_message_files(DIRECTORY msg FILES Contacts.msg LocaliserStatus.msg)
+add_message_files(DIRECTORY msg FILES Contacts.msg LocaliserStatus.msg NavStatus.msg)
 add_service_files(DIRECTORY srv FILES Teleport.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 generate_dynamic_reconfigure_options(cfg/MCL.cfg)
@@ -121,6 +138,7 @@ whereami_node(map_server src/nodes/map_server_node.cpp)
 whereami_node(world src/nodes/world_node.cpp)
 whereami_node(mcl src/nodes/mcl_node.cpp)
 whereami_node(ekf src/nodes/ekf_node.cpp)
+whereami_node(move_base src/nodes/nav_node.cpp)
 add_dependencies(mcl ${PROJECT_NAME}_gencfg)
 
 # Executables on the core alone (benchmarks, tools), which find the repository's files
@@ -141,6 +159,7 @@ if(benchmark_FOUND)
   whereami_core_executable(bench_ekf bench/bench_ekf.cpp benchmark::benchmark)
   whereami_core_executable(bench_scan_matcher bench/bench_scan_matcher.cpp benchmark::benchmark)
   whereami_core_executable(bench_landmarks bench/bench_landmarks.cpp benchmark::benchmark)
+  whereami_core_executable(bench_nav_ompl bench/bench_nav_ompl.cpp benchmark::benchmark)
 endif()
 
 # Offline MCL trials against the core simulator (no ROS): measured defaults, docs/mcl.md.
@@ -193,6 +212,16 @@ if(CATKIN_ENABLE_TESTING)
     test/unit/ekf/test_scan_matcher.cpp
     test/unit/ekf/test_landmarks.cpp
     test/unit/ekf/test_ekf_localiser.cpp)
+
+  whereami_core_gtest(test_nav
+    test/unit/nav/test_costmap.cpp
+    test/unit/nav/test_ompl_planner.cpp
+    test/unit/nav/test_footprint.cpp
+    test/unit/nav/test_astar.cpp
+    test/unit/nav/test_control.cpp
+    test/unit/nav/test_rpp.cpp
+    test/unit/nav/test_supervisor.cpp
+    test/unit/nav/test_nav_params.cpp)
 
   catkin_add_gtest(test_conversions test/unit/ros/test_conversions.cpp
     test/unit/ros/test_frames.cpp)

@@ -30,6 +30,10 @@
   <depend>dynamic_reconfigure</depend>
   <depend>tf2_msgs</depend>
   <depend>boost</depend>
+  <depend>move_base_msgs</depend>
+  <depend>actionlib</depend>
+  <depend>actionlib_msgs</depend>
+  <depend>map_msgs</depend>
 
   <!-- ROS-free core -->
   <depend>yaml-cpp</depend>
@@ -38,6 +42,7 @@
   <depend>bullet</depend>
   <depend>urdfdom</depend>
   <depend>osmesa</depend>
+  <depend>ompl</depend>
 
   <exec_depend>robot_state_publisher</exec_depend>
   <exec_depend>rviz</exec_depend>

@@ -3,6 +3,8 @@
   <arg name="world" default="$(find whereami)/worlds/arena.yaml"/>
   <arg name="localiser" default="none"/>
   <arg name="navigation" default="false"/>
+  <arg name="planner" default="astar"/>
+  <arg name="controller" default="dwa"/>
   <arg name="rviz" default="false"/>
   <arg name="headless" default="false"/>
   <arg name="seed" default="1"/>
@@ -16,6 +18,8 @@
     <arg name="world" value="$(arg world)"/>
     <arg name="localiser" value="$(arg localiser)"/>
     <arg name="navigation" value="$(arg navigation)"/>
+    <arg name="planner" value="$(arg planner)"/>
+    <arg name="controller" value="$(arg controller)"/>
     <arg name="rviz" value="$(arg rviz)"/>
     <arg name="headless" value="$(arg headless)"/>
     <arg name="seed" value="$(arg seed)"/>

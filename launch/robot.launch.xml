@@ -6,6 +6,8 @@
   <arg name="world" default="$(find whereami)/worlds/arena.yaml"/>
   <arg name="localiser" default="none"/>   <!-- mcl | ekf | truth | none (bring your own) -->
   <arg name="navigation" default="false"/>
+  <arg name="planner" default="astar"/>     <!-- astar | ompl (navigation:=true) -->
+  <arg name="controller" default="dwa"/>    <!-- dwa | rpp (navigation:=true) -->
   <arg name="rviz" default="false"/>
   <arg name="headless" default="false"/>
   <arg name="seed" default="1"/>
@@ -20,8 +22,6 @@
        unknown name in $(eval) makes roslaunch stop with it and exit 1). -->
   <arg name="_localiser_check" value="$(eval localiser in ('mcl', 'ekf', 'truth', 'none') or
        localiser_must_be_mcl_ekf_truth_or_none)"/>
-  <arg name="_navigation_check" value="$(eval not navigation or
-       navigation_is_not_implemented_yet_use_navigation_false)"/>
 
   <arg name="_spawn_given" value="$(eval (arg('x'), arg('y'), arg('yaw')) != ('', '', ''))"/>
 
@@ -68,7 +68,12 @@
       <arg name="publish_tf" value="$(eval localiser == 'ekf')"/>
     </include>
   </group>
-  <!-- navigation: refused above until the navigation node lands -->
+  <group if="$(arg navigation)">
+    <include file="$(find whereami)/launch/nav.launch.xml">
+      <arg name="planner" value="$(arg planner)"/>
+      <arg name="controller" value="$(arg controller)"/>
+    </include>
+  </group>
 
   <node if="$(eval arg('rviz') and not arg('headless'))" pkg="rviz" type="rviz" name="rviz"
         args="-d $(find whereami)/config/whereami.rviz"/>

@@ -29,8 +29,21 @@ class LaunchLint(unittest.TestCase):
     def test_unknown_localiser_is_refused_by_name(self):
         self.assertIn("localiser_must_be_mcl_ekf_truth_or_none", refusal("localiser:=amcl"))
 
-    def test_navigation_is_refused_until_it_exists(self):
-        self.assertIn("navigation_is_not_implemented_yet", refusal("navigation:=true"))
+    def test_navigation_starts_move_base_with_the_planner_and_controller_asked_for(self):
+        started, d = load("localiser:=mcl", "navigation:=true")
+        self.assertIn("/move_base", started)
+        self.assertEqual((d["/move_base/planner"], d["/move_base/controller"]), ("astar", "dwa"))
+        self.assertEqual(d["/move_base/controller_frequency"], 10.0)  # Table 3
+        _, d = load("navigation:=true", "planner:=ompl", "controller:=rpp")
+        self.assertEqual((d["/move_base/planner"], d["/move_base/controller"]), ("ompl", "rpp"))
+        started, _ = load("localiser:=mcl")
+        self.assertNotIn("/move_base", started)
+
+    def test_unknown_planner_or_controller_is_refused_by_name(self):
+        self.assertIn("planner_must_be_astar_or_ompl",
+                      refusal("navigation:=true", "planner:=navfn"))
+        self.assertIn("controller_must_be_dwa_or_rpp",
+                      refusal("navigation:=true", "controller:=teb"))
 
     def test_each_localiser_starts_its_node(self):
         for localiser, nodes in (("none", set()), ("truth", set()), ("mcl", {"/mcl"}),

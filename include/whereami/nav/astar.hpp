@@ -1,0 +1,63 @@
+// 8-connected A* on a costmap, cost-aware as ROS global_planner: a step into a cell of cost c
+// costs its length (cells) times (neutral_cost + cost_factor * c); cells of cost >=
+// lethal_cost are walls, and cells where the robot could not turn on the spot (nearer an
+// obstacle than its circumscribed radius: cost at or above clearanceCost of that radius) cost
+// narrow_penalty more, so a path squeezes past an obstacle only where there is no roomier way
+// (a robot whose body reaches far ahead of its axle, like the alternative, sweeps that radius
+// when it turns at a corner). The heuristic (Euclidean distance times neutral_cost) is admissible
+// and consistent, so the path is optimal in that metric (a test checks it against Dijkstra).
+// The path is then shortened by line-of-sight shortcuts that are no costlier in the same metric
+// and keep the footprint clear, and given headings along its tangents.
+// A goal in an obstacle moves to the cheapest free cell within default_tolerance.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "whereami/nav/planner.hpp"
+
+namespace whereami::nav {
+
+struct AStarParams {
+  double neutral_cost = 50.0;         ///< cost of a step through a free cell (global_planner's)
+  double cost_factor = 3.0;           ///< weight of the cell's cost
+  int lethal_cost = 253;              ///< cells of this cost or more are not entered
+  double default_tolerance = 0.2;     ///< m, a goal in an obstacle may move this far
+  bool allow_unknown = false;         ///< plan through no-information cells (as free)
+  bool smooth = true;                 ///< shortcut the grid path
+  double narrow_penalty = 1000.0;     ///< extra cost of a cell where the robot could not turn
+  double inflation_radius = 0.3;      ///< m, the costmap's (for clearanceCost)
+  double cost_scaling_factor = 10.0;  ///< the costmap's (for clearanceCost)
+};
+
+class AStarPlanner : public GlobalPlanner {
+ public:
+  explicit AStarPlanner(const AStarParams& params = {}) : params_(params) {}
+  const char* name() const override { return "astar"; }
+  PlanResult plan(const Costmap& costmap, const Footprint& footprint, const geometry::Pose2& start,
+                  const geometry::Pose2& goal, const CancelChecker& cancel = {}) override;
+
+  /// The grid search alone: the optimal path of cells from `start` to `goal` (indices into
+  /// the costmap), entering only passable cells (cost below lethal_cost; near the start, within
+  /// `escape_cells`, any cell that is not lethal, so a robot that ended up close to a wall can
+  /// leave). Empty when there is none; `cost` gets the path's cost.
+  std::vector<int> search(const Costmap& costmap, int start, int goal, double escape_cells,
+                          double* cost, const CancelChecker& cancel = {}) const;
+  /// The cost of entering a cell of cost `c`, per cell of length.
+  double cellWeight(std::uint8_t c) const;
+  /// Set the cost above which a cell counts as narrow (see clearanceCost).
+  void setNarrowFrom(int cost) { narrow_from_ = cost; }
+
+  const AStarParams& params() const { return params_; }
+
+ private:
+  AStarParams params_;
+  int narrow_from_ = 256;  ///< never, until plan() sets it from the footprint
+  // Search buffers, kept between calls (a plan allocates nothing once warmed up).
+  mutable std::vector<float> g_;
+  mutable std::vector<int> parent_;
+  mutable std::vector<std::uint32_t> visited_;  ///< generation stamp per cell
+  mutable std::uint32_t generation_ = 0;
+};
+
+}  // namespace whereami::nav

@@ -1,0 +1,58 @@
+// A DWA-style sampling controller (after ROS dwa_local_planner, with its parameter names):
+// velocities reachable within one control period are sampled, each rolled out for sim_time
+// with the footprint checked on the local costmap at every step, and scored
+//   path_distance_bias * (distance of the end point from the plan, m)
+// + goal_distance_bias * (distance of the end point from the local goal along free cells, m)
+// + path_distance_bias * (distance of the point forward_point_distance ahead from the plan, m)
+// + occdist_scale * (highest cost under the footprint along the rollout)
+// + twirling_scale * |w|.
+// A rollout whose footprint, grown by half a cell (what the outline's rasterisation may miss),
+// touches a lethal or unknown cell is discarded. Distances along
+// free cells come from Dijkstra on the costmap (base_local_planner's MapGrid). When the plan
+// leaves more than rotate_to_heading_angle off the heading, the robot first turns on the spot
+// (if the turn is clear); near the goal the speed is bounded so it can stop there.
+#pragma once
+
+#include <vector>
+
+#include "whereami/nav/controller.hpp"
+
+namespace whereami::nav {
+
+struct DwaParams {
+  VelocityLimits limits;
+  double sim_time = 1.5;                 ///< s, rollout horizon
+  double sim_granularity = 0.025;        ///< m, step between footprint checks along a rollout
+  double angular_sim_granularity = 0.1;  ///< rad, the same for turning
+  int vx_samples = 8;
+  int vth_samples = 21;
+  double path_distance_bias = 32.0;
+  double goal_distance_bias = 24.0;
+  double occdist_scale = 0.02;
+  double forward_point_distance = 0.325;  ///< m
+  double twirling_scale = 0.0;
+  double rotate_to_heading_angle = 0.8;  ///< rad, turn on the spot first beyond this
+  double lookahead = 0.6;                ///< m along the plan for the heading check
+};
+void validate(const DwaParams& params);
+
+class DwaController : public LocalController {
+ public:
+  explicit DwaController(const DwaParams& params);
+  const char* name() const override { return "dwa"; }
+  ControlResult computeVelocity(const ControlInput& in) override;
+
+  /// The rollout of (v, w) from `pose` for sim_time (poses every step).
+  Path rollout(const geometry::Pose2& pose, const Twist2& cmd) const;
+
+ private:
+  /// Dijkstra distances (m) over cells with cost below kInscribed from the seed cells; cells
+  /// not reached hold a large value.
+  void distanceGrid(const Costmap& costmap, const std::vector<int>& seeds,
+                    std::vector<float>* out) const;
+
+  DwaParams params_;
+  std::vector<float> path_dist_, goal_dist_;
+};
+
+}  // namespace whereami::nav

@@ -1,0 +1,156 @@
+// The navigation supervisor: a small explicit state machine over a global planner, a local
+// controller and the two costmaps, free of ROS. Per control cycle the node hands it where the
+// robot is (or why that is unknown) and sends the velocity it returns.
+//
+//   idle --goal--> planning --plan--> controlling --arrived--> succeeded
+//                     |  ^                 |
+//      no plan for    |  |  done           | no valid command for controller_patience, no
+//      planner_patience  |                 | progress (oscillation_distance in
+//                     v  |                 v oscillation_timeout), or a bump
+//                   recovering: clear costmaps -> rotate -> back up -> clear all costmaps
+//                     |
+//                     v sequence exhausted, or the goal has no path even in the map
+//                   aborted (with the reason)
+//
+// A goal that cannot be reached in the map itself (a closed room) aborts at once: no recovery
+// can open a wall. A bump (the bumper layer marks what was touched) backs the robot off and
+// replans, outside the recovery sequence. Progress is ON by default, unlike move_base's
+// oscillation check: a robot never sits stuck in silence.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "whereami/geometry/pose2.hpp"
+#include "whereami/nav/controller.hpp"
+#include "whereami/nav/layers.hpp"
+#include "whereami/nav/planner.hpp"
+
+namespace whereami::nav {
+
+enum class NavState { kIdle, kPlanning, kControlling, kRecovering, kSucceeded, kAborted };
+const char* toString(NavState state);
+
+enum class RecoveryKind { kClearCostmaps, kRotate, kBackUp, kClearAll, kBackOff };
+const char* toString(RecoveryKind kind);
+
+struct SupervisorParams {
+  double controller_frequency = 10.0;  ///< Hz, the control cycle (Table 3)
+  double planner_frequency = 1.0;      ///< Hz, replanning while driving (0: only when needed)
+  double planner_patience = 5.0;       ///< s without a valid plan before recovering
+  double controller_patience = 5.0;    ///< s without a valid command before recovering
+  double oscillation_timeout = 10.0;   ///< s to move oscillation_distance (ON by default; <= 0 off)
+  double oscillation_distance = 0.2;   ///< m
+  bool recovery_behavior_enabled = true;
+  bool clearing_rotation_allowed = true;
+  double conservative_reset_dist = 3.0;  ///< m, the first clearing keeps marks nearer than this
+  double backup_distance = 0.25;         ///< m, the back-up recovery and a bump's back-off
+  double backup_speed = 0.1;             ///< m/s
+  double recovery_rotation_speed = 1.0;  ///< rad/s
+  double progress_reset_distance = 1.0;  ///< m of plan shortened that re-arms the recoveries
+  int max_bumps = 5;                     ///< contacts per goal before aborting
+  double localisation_timeout = 2.0;     ///< s without a robot pose before aborting
+  double default_tolerance = 0.2;        ///< m, the planner's: a goal in an obstacle may move
+  GoalTolerance tolerance;
+  VelocityLimits limits;
+};
+void validate(const SupervisorParams& params);
+
+/// What the node knows this cycle.
+struct CycleInput {
+  double now = 0.0;      ///< s
+  bool pose_ok = false;  ///< false: `problem` says why (no tf, stale tf, ...)
+  std::string problem;
+  geometry::Pose2 robot_global;  ///< base in the global (map) frame
+  geometry::Pose2 robot_local;   ///< base in the local costmap's frame (odom)
+  Twist2 velocity;               ///< measured
+  bool sensors_ok = true;        ///< false: `problem` says why (the laser went silent)
+};
+
+struct CycleOutput {
+  Twist2 cmd;
+  bool driving = false;  ///< a goal is active (send cmd; when false, send zero once)
+};
+
+class Supervisor {
+ public:
+  /// The costmaps, planner and controller are the caller's and must outlive the supervisor.
+  /// `static_costmap` is the map alone, inflated: the reachability check of a goal.
+  Supervisor(const SupervisorParams& params, GlobalPlanner* planner, LocalController* controller,
+             LayeredCostmap* global_costmap, LayeredCostmap* local_costmap,
+             const Costmap* static_costmap);
+
+  /// Validate and take a new goal (global frame), pre-empting any active one. False (and
+  /// `why`) when it is refused: non-finite, outside the map, in an obstacle beyond
+  /// default_tolerance. The previous goal, if any, ends as pre-empted.
+  bool setGoal(const geometry::Pose2& goal, double now, std::string* why);
+  /// Stop and forget the goal (a cancel).
+  void cancel();
+  /// The robot touched something at `contact_in_base` (base frame) at `now`.
+  void onContact(const Point2& contact_in_base, double now);
+  /// The node replaced the map: replan.
+  void onMapChanged();
+
+  CycleOutput step(const CycleInput& in);
+
+  NavState state() const { return state_; }
+  bool active() const {
+    return state_ == NavState::kPlanning || state_ == NavState::kControlling ||
+           state_ == NavState::kRecovering;
+  }
+  const std::string& reason() const { return reason_; }  ///< the last abort's (or failure's)
+  std::string recovery() const;                          ///< the running recovery ("" none)
+  const Path& plan() const { return plan_; }             ///< global frame
+  const Path& localPlan() const { return local_plan_; }  ///< local frame
+  const geometry::Pose2& goal() const { return goal_; }
+  int recoveriesRun() const { return recoveries_run_; }
+  int bumps() const { return bumps_; }
+  /// Messages for the log since the last call (state changes, recoveries, aborts).
+  std::vector<std::string> takeEvents();
+  const SupervisorParams& params() const { return params_; }
+
+ private:
+  void event(const std::string& text) { events_.push_back(text); }
+  void abort(const std::string& why);
+  void startRecovery(const std::string& why, double now);
+  bool runRecovery(const CycleInput& in, Twist2* cmd);  ///< true while it goes on
+  bool tryPlan(const CycleInput& in);
+  bool goalReachableInMap(const geometry::Pose2& from, std::string* why);
+  void resetProgress(const CycleInput& in);
+
+  SupervisorParams params_;
+  GlobalPlanner* planner_;
+  LocalController* controller_;
+  LayeredCostmap* global_;
+  LayeredCostmap* local_;
+  const Costmap* static_;
+  GoalApproach approach_;
+
+  NavState state_ = NavState::kIdle;
+  geometry::Pose2 goal_, goal_used_;
+  std::string reason_, failure_;
+  Path plan_, local_plan_;
+  std::size_t plan_index_ = 0;  ///< where along plan_ the robot was last cycle
+  double goal_time_ = 0.0, last_plan_ok_ = 0.0, last_plan_try_ = -1e9, last_control_ok_ = 0.0;
+  bool replan_now_ = true;
+  bool reachable_checked_ = false;
+  // progress
+  geometry::Pose2 progress_pose_;
+  double progress_time_ = 0.0;
+  double remaining_at_recovery_ = INFINITY;
+  double last_pose_time_ = -1.0;
+  // recoveries
+  std::vector<RecoveryKind> sequence_;
+  std::size_t next_recovery_ = 0;
+  bool recovering_ = false;
+  bool recovery_fresh_ = false;  ///< the running recovery has not seen a cycle yet
+  RecoveryKind running_ = RecoveryKind::kClearCostmaps;
+  geometry::Pose2 recovery_start_;
+  double recovery_turned_ = 0.0, recovery_last_yaw_ = 0.0, recovery_started_ = 0.0;
+  bool pending_bump_ = false;
+  int recoveries_run_ = 0, bumps_ = 0;
+  std::vector<std::string> events_;
+};
+
+}  // namespace whereami::nav

@@ -1,0 +1,275 @@
+#include "whereami/nav/astar.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <queue>
+
+namespace whereami::nav {
+
+std::uint8_t clearanceCost(double distance, double inscribed_radius, double inflation_radius,
+                           double cost_scaling_factor) {
+  if (distance <= inscribed_radius) return kInscribed;
+  if (distance > inflation_radius) return 1;
+  const double factor = std::exp(-cost_scaling_factor * (distance - inscribed_radius));
+  return static_cast<std::uint8_t>(std::max(1.0, (kInscribed - 1) * factor));
+}
+
+double halfWidth(const Footprint& footprint) {
+  double w = 0.0;
+  for (const auto& p : footprint) w = std::max(w, std::fabs(p.y));
+  return w;
+}
+
+void setHeadings(Path* path, double goal_yaw) {
+  Path& p = *path;
+  for (std::size_t i = 0; i + 1 < p.size(); ++i) {
+    p[i].yaw = std::atan2(p[i + 1].y - p[i].y, p[i + 1].x - p[i].x);
+  }
+  if (!p.empty()) p.back().yaw = goal_yaw;
+}
+
+double pathLength(const Path& path) {
+  double l = 0.0;
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    l += std::hypot(path[i].x - path[i - 1].x, path[i].y - path[i - 1].y);
+  }
+  return l;
+}
+
+double AStarPlanner::cellWeight(std::uint8_t c) const {
+  std::uint8_t v = c;
+  if (v == kNoInformation && params_.allow_unknown) v = kFreeSpace;
+  double w = params_.neutral_cost + params_.cost_factor * v;
+  if (v >= narrow_from_) w += params_.narrow_penalty;
+  return w;
+}
+
+std::vector<int> AStarPlanner::search(const Costmap& costmap, int start, int goal,
+                                      double escape_cells, double* cost,
+                                      const CancelChecker& cancel) const {
+  const int w = costmap.width(), h = costmap.height();
+  const std::size_t n = static_cast<std::size_t>(w) * h;
+  if (g_.size() != n) {
+    g_.assign(n, 0.0f);
+    parent_.assign(n, -1);
+    visited_.assign(n, 0);
+    generation_ = 0;
+  }
+  if (++generation_ == 0) {
+    std::fill(visited_.begin(), visited_.end(), 0);
+    generation_ = 1;
+  }
+  const auto& cells = costmap.cells();
+  const int sx = start % w, sy = start / w, gx = goal % w, gy = goal / w;
+  const double escape2 = escape_cells * escape_cells;
+  auto passable = [&](int i) {
+    std::uint8_t c = cells[i];
+    if (c == kNoInformation) return params_.allow_unknown;
+    if (c < params_.lethal_cost) return true;
+    if (c >= kLethal) return false;
+    const int x = i % w, y = i / w;
+    return double(x - sx) * (x - sx) + double(y - sy) * (y - sy) <= escape2;
+  };
+  auto heuristic = [&](int i) {
+    const int x = i % w, y = i / w;
+    return static_cast<float>(std::hypot(x - gx, y - gy) * params_.neutral_cost);
+  };
+  using Entry = std::pair<float, int>;  // (f, cell)
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
+  g_[start] = 0.0f;
+  parent_[start] = -1;
+  visited_[start] = generation_;
+  open.emplace(heuristic(start), start);
+  constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
+  constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
+  const double kDiag = std::sqrt(2.0);
+  std::size_t expanded = 0;
+  bool found = false;
+  while (!open.empty()) {
+    const auto [f, cur] = open.top();
+    open.pop();
+    if (cur == goal) {
+      found = true;
+      break;
+    }
+    // Stale entry (a cheaper one was pushed since).
+    if (f > g_[cur] + heuristic(cur) + 1e-3f) continue;
+    if (cancel && (expanded++ & 4095) == 0 && cancel()) return {};
+    const int x = cur % w, y = cur / w;
+    for (int k = 0; k < 8; ++k) {
+      const int nx = x + kDx[k], ny = y + kDy[k];
+      if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
+      const int nb = ny * w + nx;
+      if (!passable(nb)) continue;
+      const float step = static_cast<float>((k < 4 ? 1.0 : kDiag) * cellWeight(cells[nb]));
+      const float ng = g_[cur] + step;
+      if (visited_[nb] == generation_ && ng >= g_[nb]) continue;
+      visited_[nb] = generation_;
+      g_[nb] = ng;
+      parent_[nb] = cur;
+      open.emplace(ng + heuristic(nb), nb);
+    }
+  }
+  if (!found) return {};
+  std::vector<int> path;
+  for (int c = goal; c != -1; c = parent_[c]) path.push_back(c);
+  std::reverse(path.begin(), path.end());
+  if (cost) *cost = g_[goal];
+  return path;
+}
+
+PlanResult AStarPlanner::plan(const Costmap& costmap, const Footprint& footprint,
+                              const geometry::Pose2& start, const geometry::Pose2& goal,
+                              const CancelChecker& cancel) {
+  PlanResult r;
+  r.goal_used = goal;
+  const double inscribed = inscribedRadius(footprint);
+  setNarrowFrom(clearanceCost(circumscribedRadius(footprint), inscribed, params_.inflation_radius,
+                              params_.cost_scaling_factor));
+  int sx, sy, gx, gy;
+  if (!costmap.worldToCell(start.x, start.y, &sx, &sy)) {
+    r.reason = "the robot is outside the costmap";
+    return r;
+  }
+  if (!costmap.worldToCell(goal.x, goal.y, &gx, &gy)) {
+    r.reason = "the goal is outside the map";
+    return r;
+  }
+  const int w = costmap.width();
+  auto free_enough = [&](int x, int y) {
+    const std::uint8_t c = costmap.at(x, y);
+    return c == kNoInformation ? params_.allow_unknown : c < params_.lethal_cost;
+  };
+  if (!free_enough(gx, gy)) {
+    // The nearest passable cell within default_tolerance (cheapest among equally near).
+    const double res = costmap.resolution();
+    const int reach = static_cast<int>(std::ceil(params_.default_tolerance / res));
+    double best = INFINITY;
+    int bx = -1, by = -1;
+    for (int y = gy - reach; y <= gy + reach; ++y) {
+      for (int x = gx - reach; x <= gx + reach; ++x) {
+        if (!costmap.contains(x, y) || !free_enough(x, y)) continue;
+        double cx, cy;
+        costmap.cellCentre(x, y, &cx, &cy);
+        const double d = std::hypot(cx - goal.x, cy - goal.y);
+        if (d > params_.default_tolerance) continue;
+        const double key = d + 1e-6 * costmap.at(x, y);
+        if (key < best) {
+          best = key;
+          bx = x;
+          by = y;
+        }
+      }
+    }
+    if (bx < 0) {
+      r.reason = costmap.at(gx, gy) == kNoInformation
+                     ? "the goal is in unknown space"
+                     : "the goal is in an obstacle (no free cell within default_tolerance " +
+                           std::to_string(params_.default_tolerance) + " m)";
+      return r;
+    }
+    gx = bx;
+    gy = by;
+    costmap.cellCentre(gx, gy, &r.goal_used.x, &r.goal_used.y);
+  }
+  const double escape = std::max(2.0, circumscribedRadius(footprint) / costmap.resolution());
+  double cost = 0.0;
+  const std::vector<int> cells = search(costmap, sy * w + sx, gy * w + gx, escape, &cost, cancel);
+  if (cells.empty()) {
+    r.reason = cancel && cancel() ? "cancelled" : "no path to the goal";
+    return r;
+  }
+  r.cost = cost;
+  // Shortcuts: from each kept cell, the farthest later cell reachable in a straight line that
+  // is no costlier than the grid path between them (the same metric) and whose footprint,
+  // heading along it, stays off lethal cells.
+  std::vector<int> kept{cells.front()};
+  if (params_.smooth) {
+    // Cumulative grid-path cost, to compare a shortcut with the part it replaces.
+    std::vector<double> cum(cells.size(), 0.0);
+    for (std::size_t i = 1; i < cells.size(); ++i) {
+      const int a = cells[i - 1], b = cells[i];
+      const bool diag = (a % w != b % w) && (a / w != b / w);
+      cum[i] = cum[i - 1] + (diag ? std::sqrt(2.0) : 1.0) * cellWeight(costmap.cells()[b]);
+    }
+    auto straightCost = [&](int a, int b, double* out) {
+      const int ax = a % w, ay = a / w, bx = b % w, by = b / w;
+      const double len = std::hypot(bx - ax, by - ay);
+      int count = 0;
+      double sum = 0.0;
+      bool ok = traceLine(ax, ay, bx, by, [&](int x, int y) {
+        if (x == ax && y == ay) return true;
+        const std::uint8_t c = costmap.at(x, y);
+        if (c >= params_.lethal_cost && !(c == kNoInformation && params_.allow_unknown)) {
+          return false;
+        }
+        sum += cellWeight(c);
+        ++count;
+        return true;
+      });
+      if (!ok || count == 0) return false;
+      *out = sum / count * len;  // mean weight times the length
+      return true;
+    };
+    auto footprintClear = [&](int a, int b) {
+      double ax, ay, bx, by;
+      costmap.cellCentre(a % w, a / w, &ax, &ay);
+      costmap.cellCentre(b % w, b / w, &bx, &by);
+      const double yaw = std::atan2(by - ay, bx - ax);
+      const double len = std::hypot(bx - ax, by - ay);
+      for (double s = 0.0; s <= len; s += 2.0 * costmap.resolution()) {
+        const geometry::Pose2 p{ax + s * std::cos(yaw), ay + s * std::sin(yaw), yaw};
+        if (footprintCost(costmap, footprint, p, kLethal) >= kLethal) return false;
+      }
+      return true;
+    };
+    // Shortcuts reach at most this far along the path (bounds the work on long paths).
+    const std::size_t look = static_cast<std::size_t>(std::max(8.0, 3.0 / costmap.resolution()));
+    std::size_t i = 0;
+    while (i + 1 < cells.size()) {
+      std::size_t best = i + 1;
+      const std::size_t last = std::min(cells.size() - 1, i + look);
+      for (std::size_t j = i + 2; j <= last; ++j) {
+        double c = 0.0;
+        if (!straightCost(cells[i], cells[j], &c)) break;
+        if (c <= cum[j] - cum[i] + 1e-9) best = j;
+      }
+      while (best > i + 1 && !footprintClear(cells[i], cells[best])) --best;
+      kept.push_back(cells[best]);
+      i = best;
+    }
+  } else {
+    kept = cells;
+  }
+  // Densify to about one pose per cell, start and goal exact.
+  const double res = costmap.resolution();
+  r.path.push_back({start.x, start.y, start.yaw});
+  for (std::size_t k = 1; k < kept.size(); ++k) {
+    double ax, ay, bx, by;
+    if (k == 1) {
+      ax = start.x;
+      ay = start.y;
+    } else {
+      costmap.cellCentre(kept[k - 1] % w, kept[k - 1] / w, &ax, &ay);
+    }
+    if (k + 1 == kept.size()) {
+      bx = r.goal_used.x;
+      by = r.goal_used.y;
+    } else {
+      costmap.cellCentre(kept[k] % w, kept[k] / w, &bx, &by);
+    }
+    const double len = std::hypot(bx - ax, by - ay);
+    const int steps = std::max(1, static_cast<int>(std::ceil(len / res)));
+    for (int s = 1; s <= steps; ++s) {
+      const double t = static_cast<double>(s) / steps;
+      r.path.push_back({ax + t * (bx - ax), ay + t * (by - ay), 0.0});
+    }
+  }
+  if (r.path.size() == 1) r.path.push_back({r.goal_used.x, r.goal_used.y, goal.yaw});
+  setHeadings(&r.path, goal.yaw);
+  r.ok = true;
+  return r;
+}
+
+}  // namespace whereami::nav

@@ -1,0 +1,245 @@
+#include "whereami/nav/dwa.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <queue>
+#include <stdexcept>
+
+namespace whereami::nav {
+namespace {
+constexpr float kFar = 1e9f;
+}
+
+void validate(const DwaParams& p) {
+  validate(p.limits);
+  if (!(p.sim_time > 0.0)) throw std::invalid_argument("sim_time must be > 0");
+  if (!(p.sim_granularity > 0.0)) throw std::invalid_argument("sim_granularity must be > 0");
+  if (!(p.angular_sim_granularity > 0.0)) {
+    throw std::invalid_argument("angular_sim_granularity must be > 0");
+  }
+  if (p.vx_samples < 1 || p.vth_samples < 1) {
+    throw std::invalid_argument("vx_samples and vth_samples must be >= 1");
+  }
+  for (double v : {p.path_distance_bias, p.goal_distance_bias, p.occdist_scale,
+                   p.forward_point_distance, p.twirling_scale, p.lookahead}) {
+    if (!(v >= 0.0) || !std::isfinite(v)) {
+      throw std::invalid_argument("the DWA scales and distances must be finite and >= 0");
+    }
+  }
+}
+
+DwaController::DwaController(const DwaParams& params) : params_(params) { validate(params_); }
+
+Path DwaController::rollout(const geometry::Pose2& pose, const Twist2& cmd) const {
+  const double dist = std::fabs(cmd.v) * params_.sim_time;
+  const double ang = std::fabs(cmd.w) * params_.sim_time;
+  const int steps =
+      std::max(1, static_cast<int>(std::ceil(std::max(dist / params_.sim_granularity,
+                                                      ang / params_.angular_sim_granularity))));
+  const double dt = params_.sim_time / steps;
+  Path out;
+  out.reserve(steps + 1);
+  geometry::Pose2 p = pose;
+  out.push_back(p);
+  for (int i = 0; i < steps; ++i) {
+    // Exact arc integration of a constant (v, w).
+    if (std::fabs(cmd.w) < 1e-9) {
+      p.x += cmd.v * dt * std::cos(p.yaw);
+      p.y += cmd.v * dt * std::sin(p.yaw);
+    } else {
+      const double r = cmd.v / cmd.w, y1 = p.yaw + cmd.w * dt;
+      p.x += r * (std::sin(y1) - std::sin(p.yaw));
+      p.y -= r * (std::cos(y1) - std::cos(p.yaw));
+      p.yaw = geometry::normalizeAngle(y1);
+    }
+    out.push_back(p);
+  }
+  return out;
+}
+
+void DwaController::distanceGrid(const Costmap& costmap, const std::vector<int>& seeds,
+                                 std::vector<float>* out) const {
+  const int w = costmap.width(), h = costmap.height();
+  std::vector<float>& d = *out;
+  d.assign(static_cast<std::size_t>(w) * h, kFar);
+  using Entry = std::pair<float, int>;
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
+  for (int s : seeds) {
+    d[s] = 0.0f;
+    open.emplace(0.0f, s);
+  }
+  const float res = static_cast<float>(costmap.resolution());
+  const float diag = res * std::sqrt(2.0f);
+  const auto& cells = costmap.cells();
+  while (!open.empty()) {
+    const auto [dc, c] = open.top();
+    open.pop();
+    if (dc > d[c]) continue;
+    const int x = c % w, y = c / w;
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        if (!dx && !dy) continue;
+        const int nx = x + dx, ny = y + dy;
+        if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
+        const int n = ny * w + nx;
+        if (cells[n] >= kInscribed) continue;
+        const float nd = dc + (dx && dy ? diag : res);
+        if (nd < d[n]) {
+          d[n] = nd;
+          open.emplace(nd, n);
+        }
+      }
+    }
+  }
+}
+
+ControlResult DwaController::computeVelocity(const ControlInput& in) {
+  ControlResult r;
+  const Costmap& cm = *in.costmap;
+  const Footprint fp = padded(in.footprint, 0.5 * cm.resolution());
+  const VelocityLimits& lim = params_.limits;
+  if (in.path.empty()) {
+    r.reason = "no plan to follow";
+    return r;
+  }
+  // The plan inside the local window seeds the path distances; its last point there is the
+  // local goal.
+  std::vector<int> path_cells;
+  int goal_cell = -1;
+  std::size_t goal_index = 0;
+  for (std::size_t i = 0; i < in.path.size(); ++i) {
+    int cx, cy;
+    if (!cm.worldToCell(in.path[i].x, in.path[i].y, &cx, &cy)) break;
+    const int c = static_cast<int>(cm.index(cx, cy));
+    if (cm.cells()[c] >= kInscribed) continue;  // a plan point that is now blocked
+    path_cells.push_back(c);
+    goal_cell = c;
+    goal_index = i;
+  }
+  if (goal_cell < 0) {
+    r.reason = "the plan is blocked or outside the local costmap";
+    return r;
+  }
+  distanceGrid(cm, path_cells, &path_dist_);
+  distanceGrid(cm, {goal_cell}, &goal_dist_);
+  const geometry::Pose2& local_goal = in.path[goal_index];
+  const bool final_goal = goal_index + 1 == in.path.size();
+  const double dist_to_goal = std::hypot(in.goal.x - in.pose.x, in.goal.y - in.pose.y);
+
+  // Heading check: the plan point `lookahead` ahead.
+  double along = 0.0;
+  geometry::Pose2 carrot = in.path.back();
+  for (std::size_t i = 1; i < in.path.size(); ++i) {
+    along += std::hypot(in.path[i].x - in.path[i - 1].x, in.path[i].y - in.path[i - 1].y);
+    if (along >= params_.lookahead) {
+      carrot = in.path[i];
+      break;
+    }
+  }
+  const double to_carrot = std::hypot(carrot.x - in.pose.x, carrot.y - in.pose.y);
+  if (to_carrot > 1e-3) {
+    const double heading_err = geometry::normalizeAngle(
+        std::atan2(carrot.y - in.pose.y, carrot.x - in.pose.x) - in.pose.yaw);
+    if (std::fabs(heading_err) > params_.rotate_to_heading_angle &&
+        rotationClear(cm, fp, in.pose, heading_err)) {
+      Twist2 cmd;
+      const double w = std::min(lim.max_vel_theta,
+                                std::sqrt(2.0 * lim.acc_lim_theta * 0.5 * std::fabs(heading_err)));
+      cmd.w = std::copysign(std::max(w, lim.min_in_place_vel_theta), heading_err);
+      r.cmd = clampToLimits(cmd, in.velocity, lim, in.dt);
+      r.local_plan = rollout(in.pose, r.cmd);
+      r.ok = true;
+      return r;
+    }
+  }
+
+  // The dynamic window.
+  const double vmin = std::max(lim.min_vel_x, in.velocity.v - lim.acc_lim_x * in.dt);
+  double vmax = std::min(lim.max_vel_x, in.velocity.v + lim.acc_lim_x * in.dt);
+  if (final_goal) {
+    // Slow enough to stop at the goal: v <= sqrt(2 a d), with half the braking.
+    vmax = std::min(vmax, std::max(0.05, std::sqrt(lim.acc_lim_x * dist_to_goal)));
+    vmax = std::max(vmax, vmin);
+  }
+  const double wmin = std::max(-lim.max_vel_theta, in.velocity.w - lim.acc_lim_theta * in.dt);
+  const double wmax = std::min(lim.max_vel_theta, in.velocity.w + lim.acc_lim_theta * in.dt);
+  const int nv = params_.vx_samples, nw = params_.vth_samples;
+  double best = INFINITY;
+  Twist2 best_cmd;
+  Path best_traj;
+  const int w = cm.width();
+  auto gridAt = [&](const std::vector<float>& g, double x, double y) {
+    int cx, cy;
+    if (!cm.worldToCell(x, y, &cx, &cy)) return kFar;
+    return g[static_cast<std::size_t>(cy) * w + cx];
+  };
+  std::size_t rejected = 0, tried = 0;
+  for (int i = 0; i < nv; ++i) {
+    const double v = nv == 1 ? vmax : vmin + (vmax - vmin) * i / (nv - 1);
+    for (int j = 0; j < nw; ++j) {
+      const double wv = nw == 1 ? 0.0 : wmin + (wmax - wmin) * j / (nw - 1);
+      if (std::fabs(v) < 1e-3 && std::fabs(wv) < lim.min_in_place_vel_theta * 0.5) continue;
+      ++tried;
+      const Twist2 cmd{v, wv};
+      const Path traj = rollout(in.pose, cmd);
+      std::uint8_t worst = 0;
+      bool ok = true;
+      for (std::size_t k = 1; k < traj.size(); ++k) {
+        const std::uint8_t c = footprintCost(cm, fp, traj[k], kNoInformation);
+        if (c >= kLethal) {
+          ok = false;
+          break;
+        }
+        worst = std::max(worst, c);
+        // Past the goal: no need to look further (the approach slows down there anyway).
+        if (final_goal &&
+            std::hypot(traj[k].x - in.goal.x, traj[k].y - in.goal.y) <
+                0.5 * std::hypot(traj[0].x - in.goal.x, traj[0].y - in.goal.y) &&
+            std::fabs(v) * params_.sim_time > dist_to_goal) {
+          break;
+        }
+      }
+      if (!ok) {
+        ++rejected;
+        continue;
+      }
+      const geometry::Pose2& end = traj.back();
+      const float pd = gridAt(path_dist_, end.x, end.y);
+      const float gd = gridAt(goal_dist_, end.x, end.y);
+      const double fx = end.x + params_.forward_point_distance * std::cos(end.yaw);
+      const double fy = end.y + params_.forward_point_distance * std::sin(end.yaw);
+      float fd = gridAt(path_dist_, fx, fy);
+      if (fd >= kFar) fd = pd;
+      if (pd >= kFar || gd >= kFar) {
+        ++rejected;
+        continue;
+      }
+      double score = params_.path_distance_bias * pd + params_.goal_distance_bias * gd +
+                     params_.occdist_scale * worst + params_.twirling_scale * std::fabs(wv);
+      // Near the final goal the forward point would pull past it: align only when far.
+      if (!(final_goal && dist_to_goal < 2.0 * params_.forward_point_distance)) {
+        score += params_.path_distance_bias * fd;
+      } else {
+        // At the end the precise position counts: the end point's straight distance.
+        score += params_.goal_distance_bias * 2.0 *
+                 std::hypot(end.x - local_goal.x, end.y - local_goal.y);
+      }
+      if (score < best) {
+        best = score;
+        best_cmd = cmd;
+        best_traj = traj;
+      }
+    }
+  }
+  if (!std::isfinite(best)) {
+    r.reason = "every trajectory collides (" + std::to_string(rejected) + " of " +
+               std::to_string(tried) + " rollouts blocked)";
+    return r;
+  }
+  r.ok = true;
+  r.cmd = clampToLimits(best_cmd, in.velocity, lim, in.dt);
+  r.local_plan = std::move(best_traj);
+  return r;
+}
+
+}  // namespace whereami::nav

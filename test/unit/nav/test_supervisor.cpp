@@ -1,0 +1,257 @@
+// The supervisor's transitions, in closed loop with a perfect unicycle and a simulated laser
+// on hand-built maps: a goal reached; goals refused (non-finite, outside, in a wall); a closed
+// room aborted at once; a robot boxed in runs its recoveries in order, then aborts with the
+// reason; no progress triggers a recovery; pre-emption, cancel; no pose aborts after the
+// timeout; a bump backs off and replans.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+
+#include "whereami/nav/astar.hpp"
+#include "whereami/nav/dwa.hpp"
+#include "whereami/nav/supervisor.hpp"
+
+namespace nav = whereami::nav;
+using whereami::geometry::Pose2;
+using whereami::map::OccupancyGrid;
+
+namespace {
+
+const nav::Footprint kBox = {{-0.2, -0.155}, {0.2, -0.155}, {0.2, 0.155}, {-0.2, 0.155}};
+
+// 6 x 4 m walled room at 0.05 m; `closed`: a wall splits it in two; else it has a door.
+OccupancyGrid roomMap(bool closed = false) {
+  OccupancyGrid m(120, 80, 0.05, {0.0, 0.0, 0.0}, 0);
+  for (int x = 0; x < 120; ++x) m.at(x, 0) = m.at(x, 79) = 100;
+  for (int y = 0; y < 80; ++y) m.at(0, y) = m.at(119, y) = 100;
+  for (int y = 0; y < (closed ? 80 : 50); ++y) m.at(60, y) = 100;
+  return m;
+}
+
+/// Everything the node would own, and a perfect robot (odom == map).
+struct Rig {
+  explicit Rig(const OccupancyGrid& map, nav::SupervisorParams sp = {},
+               nav::LocalController* ctrl = nullptr) {
+    nav::InflationParams inf{0.3, 10.0};
+    global = std::make_unique<nav::LayeredCostmap>(
+        nav::Costmap(map.width(), map.height(), map.resolution(), 0.0, 0.0), inf, kBox, false);
+    global->addLayer(std::make_unique<nav::StaticLayer>(map, true));
+    global->addLayer(std::make_unique<nav::ObstacleLayer>(nav::ObstacleParams{8.0, 10.0}));
+    global->addLayer(std::make_unique<nav::BumperLayer>(nav::BumperParams{}));
+    local = std::make_unique<nav::LayeredCostmap>(nav::Costmap(80, 80, 0.05, -2.0, -2.0), inf, kBox,
+                                                  true);
+    local->addLayer(std::make_unique<nav::StaticLayer>(map, false));
+    local->addLayer(std::make_unique<nav::ObstacleLayer>(nav::ObstacleParams{8.0, 10.0}));
+    local->addLayer(std::make_unique<nav::BumperLayer>(nav::BumperParams{}));
+    static_map = nav::Costmap(map.width(), map.height(), map.resolution(), 0.0, 0.0);
+    nav::StaticLayer(map, true).updateCosts(static_map, 0.0);
+    nav::inflate(static_map, nav::inscribedRadius(kBox), inf);
+    global->update(0.0);
+    dwa = std::make_unique<nav::DwaController>(nav::DwaParams{});
+    sup = std::make_unique<nav::Supervisor>(sp, &astar, ctrl ? ctrl : dwa.get(), global.get(),
+                                            local.get(), &static_map);
+  }
+
+  /// One cycle: costmaps, the supervisor, the robot moves by the command.
+  nav::CycleOutput step(bool pose_ok = true) {
+    nav::CycleInput in;
+    in.now = t;
+    in.pose_ok = pose_ok;
+    if (!pose_ok) in.problem = "no robot pose: tf has no map <- base_footprint";
+    in.robot_global = in.robot_local = robot;
+    in.velocity = vel;
+    for (const auto& o : obstacles) {
+      for (auto* c : {global.get(), local.get()}) {
+        c->layer<nav::ObstacleLayer>()->addObservation(o);
+      }
+    }
+    local->centreOn(robot.x, robot.y);
+    local->update(t);
+    global->update(t);
+    const auto out = sup->step(in);
+    for (auto& e : sup->takeEvents()) events.push_back(e);
+    vel = out.driving ? out.cmd : nav::Twist2{};
+    robot.x += vel.v * dt * std::cos(robot.yaw);
+    robot.y += vel.v * dt * std::sin(robot.yaw);
+    robot.yaw = whereami::geometry::normalizeAngle(robot.yaw + vel.w * dt);
+    t += dt;
+    return out;
+  }
+
+  bool runUntilDone(double max_time) {
+    while (t < max_time) {
+      step();
+      if (!sup->active()) return true;
+    }
+    return false;
+  }
+
+  std::string eventLog() const {
+    std::string s;
+    for (const auto& e : events) s += e + "\n";
+    return s;
+  }
+
+  std::unique_ptr<nav::LayeredCostmap> global, local;
+  nav::Costmap static_map;
+  nav::AStarPlanner astar;
+  std::unique_ptr<nav::DwaController> dwa;
+  std::unique_ptr<nav::Supervisor> sup;
+  std::vector<nav::LaserObservation> obstacles;  // what the laser sees every cycle
+  std::vector<std::string> events;
+  Pose2 robot{1.0, 1.0, 0.0};
+  nav::Twist2 vel;
+  double t = 0.0, dt = 0.1;
+};
+
+/// A ring of hits of radius r about (x, y), as a laser at its centre would see it.
+nav::LaserObservation ring(double x, double y, double r) {
+  nav::LaserObservation o;
+  o.origin = {x, y};
+  for (int i = 0; i < 360; ++i) {
+    const double a = i * M_PI / 180.0;
+    o.ends.push_back({x + r * std::cos(a), y + r * std::sin(a)});
+    o.hit.push_back(true);
+  }
+  return o;
+}
+
+}  // namespace
+
+TEST(Supervisor, ReachesAGoalThroughTheDoor) {
+  Rig rig(roomMap());
+  std::string why;
+  ASSERT_TRUE(rig.sup->setGoal({5.0, 1.0, M_PI}, 0.0, &why)) << why;
+  ASSERT_TRUE(rig.runUntilDone(120.0)) << rig.eventLog();
+  EXPECT_EQ(rig.sup->state(), nav::NavState::kSucceeded) << rig.sup->reason() << rig.eventLog();
+  EXPECT_LT(std::hypot(rig.robot.x - 5.0, rig.robot.y - 1.0), 0.05);
+  EXPECT_EQ(rig.sup->recoveriesRun(), 0) << rig.eventLog();
+}
+
+TEST(Supervisor, RefusesBadGoalsWithReasons) {
+  Rig rig(roomMap());
+  std::string why;
+  EXPECT_FALSE(rig.sup->setGoal({NAN, 1.0, 0.0}, 0.0, &why));
+  EXPECT_NE(why.find("not finite"), std::string::npos) << why;
+  EXPECT_FALSE(rig.sup->setGoal({1.0, 1.0, INFINITY}, 0.0, &why));
+  EXPECT_FALSE(rig.sup->setGoal({50.0, 1.0, 0.0}, 0.0, &why));
+  EXPECT_NE(why.find("outside the map"), std::string::npos) << why;
+  EXPECT_FALSE(rig.sup->setGoal({3.025, 1.0, 0.0}, 0.0, &why));  // in the dividing wall
+  EXPECT_NE(why.find("obstacle"), std::string::npos) << why;
+  EXPECT_EQ(rig.sup->state(), nav::NavState::kIdle);
+}
+
+TEST(Supervisor, ClosedRoomAbortsAtOnce) {
+  Rig rig(roomMap(true));
+  std::string why;
+  ASSERT_TRUE(rig.sup->setGoal({5.0, 1.0, 0.0}, 0.0, &why)) << why;
+  rig.step();
+  EXPECT_EQ(rig.sup->state(), nav::NavState::kAborted);
+  EXPECT_NE(rig.sup->reason().find("closed off"), std::string::npos) << rig.sup->reason();
+  EXPECT_EQ(rig.sup->recoveriesRun(), 0);
+}
+
+TEST(Supervisor, BoxedInRunsTheRecoveriesInOrderThenAborts) {
+  Rig rig(roomMap());
+  rig.robot = {1.5, 2.0, 0.0};
+  rig.obstacles.push_back(ring(1.5, 2.0, 0.45));  // a person-made pen the map does not have
+  std::string why;
+  ASSERT_TRUE(rig.sup->setGoal({5.0, 1.0, 0.0}, 0.0, &why)) << why;
+  ASSERT_TRUE(rig.runUntilDone(200.0)) << rig.eventLog();
+  EXPECT_EQ(rig.sup->state(), nav::NavState::kAborted);
+  const std::string log = rig.eventLog();
+  const std::vector<std::string> order = {"recovery clear_costmaps", "recovery rotate",
+                                          "recovery back_up", "recovery clear_all_costmaps",
+                                          "recovery rotate"};
+  std::size_t at = 0;
+  for (const auto& o : order) {
+    at = log.find(o, at);
+    ASSERT_NE(at, std::string::npos) << "missing '" << o << "' in order:\n" << log;
+    ++at;
+  }
+  EXPECT_NE(rig.sup->reason().find("giving up"), std::string::npos) << rig.sup->reason();
+  EXPECT_NE(rig.sup->reason().find("no plan"), std::string::npos) << rig.sup->reason();
+  EXPECT_EQ(rig.sup->recoveriesRun(), 5);
+  // Boxed in, it never hit the pen (the pen's inside is 0.45 m: the robot's corners reach 0.25).
+  EXPECT_LT(std::hypot(rig.robot.x - 1.5, rig.robot.y - 2.0), 0.2);
+}
+
+namespace {
+/// A controller that always answers "stand still": the progress check must catch it.
+class Idle : public nav::LocalController {
+ public:
+  const char* name() const override { return "idle"; }
+  nav::ControlResult computeVelocity(const nav::ControlInput&) override {
+    nav::ControlResult r;
+    r.ok = true;
+    return r;
+  }
+};
+}  // namespace
+
+TEST(Supervisor, NoProgressStartsARecoveryAndFinallyAborts) {
+  Idle idle;
+  nav::SupervisorParams p;
+  p.oscillation_timeout = 3.0;
+  Rig rig(roomMap(), p, &idle);
+  std::string why;
+  ASSERT_TRUE(rig.sup->setGoal({2.0, 1.0, 0.0}, 0.0, &why));
+  ASSERT_TRUE(rig.runUntilDone(300.0)) << rig.eventLog();
+  EXPECT_EQ(rig.sup->state(), nav::NavState::kAborted);
+  EXPECT_NE(rig.eventLog().find("recovery clear_costmaps: no progress"), std::string::npos)
+      << rig.eventLog();
+  EXPECT_NE(rig.sup->reason().find("no progress"), std::string::npos) << rig.sup->reason();
+}
+
+TEST(Supervisor, PreemptAndCancel) {
+  Rig rig(roomMap());
+  std::string why;
+  ASSERT_TRUE(rig.sup->setGoal({2.5, 3.0, 0.0}, 0.0, &why));
+  for (int i = 0; i < 20; ++i) rig.step();
+  ASSERT_TRUE(rig.sup->setGoal({1.0, 3.0, 0.0}, rig.t, &why));
+  rig.step();
+  EXPECT_NE(rig.eventLog().find("pre-empted"), std::string::npos);
+  EXPECT_NEAR(rig.sup->goal().x, 1.0, 1e-12);
+  for (int i = 0; i < 10; ++i) rig.step();
+  rig.sup->cancel();
+  EXPECT_EQ(rig.sup->state(), nav::NavState::kIdle);
+  const auto out = rig.step();
+  EXPECT_FALSE(out.driving);
+  EXPECT_EQ(out.cmd.v, 0.0);
+  EXPECT_EQ(out.cmd.w, 0.0);
+}
+
+TEST(Supervisor, NoPoseStopsThenAborts) {
+  Rig rig(roomMap());
+  std::string why;
+  ASSERT_TRUE(rig.sup->setGoal({2.5, 3.0, 0.0}, 0.0, &why));
+  for (int i = 0; i < 10; ++i) rig.step();
+  nav::CycleOutput out;
+  int cycles = 0;
+  while (rig.sup->active() && cycles < 100) {
+    out = rig.step(false);
+    EXPECT_EQ(out.cmd.v, 0.0);
+    ++cycles;
+  }
+  EXPECT_EQ(rig.sup->state(), nav::NavState::kAborted);
+  EXPECT_NEAR(cycles * rig.dt, rig.sup->params().localisation_timeout, 0.25);
+  EXPECT_NE(rig.sup->reason().find("tf has no map"), std::string::npos) << rig.sup->reason();
+}
+
+TEST(Supervisor, ABumpBacksOffThenGoesOn) {
+  Rig rig(roomMap());
+  std::string why;
+  ASSERT_TRUE(rig.sup->setGoal({2.5, 1.0, 0.0}, 0.0, &why));
+  for (int i = 0; i < 15; ++i) rig.step();
+  const Pose2 at = rig.robot;
+  rig.sup->onContact({0.2, 0.0}, rig.t);
+  rig.step();
+  EXPECT_EQ(rig.sup->recovery(), "back_off");
+  EXPECT_LT(rig.vel.v, 0.0);
+  for (int i = 0; i < 40 && rig.sup->recovery() == "back_off"; ++i) rig.step();
+  EXPECT_GT(std::hypot(rig.robot.x - at.x, rig.robot.y - at.y), 0.2);
+  ASSERT_TRUE(rig.runUntilDone(120.0)) << rig.eventLog();
+  EXPECT_EQ(rig.sup->state(), nav::NavState::kSucceeded) << rig.sup->reason();
+  EXPECT_EQ(rig.sup->bumps(), 1);
+}
