@@ -102,7 +102,7 @@ local_costmap:
   width: 5.0                     # [m]
   height: 5.0                    # [m]
   resolution: 0.05               # [m]
-  static_map: true               # the map's walls too (the laser sees only the front half)
+  static_map: false              # laser and bumper only: what is really there around the robot, wherever the localiser puts it
   track_unknown_space: false     # beyond the map reads free here
   obstacle_layer: true
   bumper_layer: true

@@ -96,7 +96,13 @@ void DwaController::distanceGrid(const Costmap& costmap, const std::vector<int>&
 ControlResult DwaController::computeVelocity(const ControlInput& in) {
   ControlResult r;
   const Costmap& cm = *in.costmap;
-  const Footprint fp = padded(in.footprint, 0.5 * cm.resolution());
+  Footprint fp = padded(in.footprint, 0.5 * cm.resolution());
+  // Already touching: drop the padding; still touching, escape mode (see the header).
+  int start_depth = 0;
+  if (footprintCost(cm, fp, in.pose, kNoInformation) >= kLethal) {
+    fp = in.footprint;
+    start_depth = footprintLethalCells(cm, fp, in.pose);
+  }
   const VelocityLimits& lim = params_.limits;
   if (in.path.empty()) {
     r.reason = "no plan to follow";
@@ -165,6 +171,7 @@ ControlResult DwaController::computeVelocity(const ControlInput& in) {
   const double wmax = std::min(lim.max_vel_theta, in.velocity.w + lim.acc_lim_theta * in.dt);
   const int nv = params_.vx_samples, nw = params_.vth_samples;
   double best = INFINITY;
+  bool best_cut = true;
   Twist2 best_cmd;
   Path best_traj;
   const int w = cm.width();
@@ -184,26 +191,48 @@ ControlResult DwaController::computeVelocity(const ControlInput& in) {
       const Path traj = rollout(in.pose, cmd);
       std::uint8_t worst = 0;
       bool ok = true;
+      int depth = start_depth;
+      // Admissible (Fox, Burgard & Thrun 1997): free for as long as it takes to stop from
+      // this command after one more period; a collision later only cuts the rollout short.
+      const double t_stop =
+          std::max(std::fabs(v) / lim.acc_lim_x, std::fabs(wv) / lim.acc_lim_theta) + in.dt;
+      const double step_t = params_.sim_time / static_cast<double>(traj.size() - 1);
+      std::size_t last = traj.size() - 1;
+      bool collided = false;
       for (std::size_t k = 1; k < traj.size(); ++k) {
         const std::uint8_t c = footprintCost(cm, fp, traj[k], kNoInformation);
         if (c >= kLethal) {
-          ok = false;
+          if (start_depth > 0) {
+            const int d = footprintLethalCells(cm, fp, traj[k]);
+            if (d > depth) {
+              ok = false;
+              break;
+            }
+            depth = d;
+            continue;
+          }
+          if (k * step_t <= t_stop) ok = false;
+          last = k - 1;
+          collided = true;
           break;
         }
+        depth = 0;
         worst = std::max(worst, c);
         // Past the goal: no need to look further (the approach slows down there anyway).
         if (final_goal &&
             std::hypot(traj[k].x - in.goal.x, traj[k].y - in.goal.y) <
                 0.5 * std::hypot(traj[0].x - in.goal.x, traj[0].y - in.goal.y) &&
             std::fabs(v) * params_.sim_time > dist_to_goal) {
+          last = k;
           break;
         }
       }
-      if (!ok) {
+      if (ok && depth > 0) ok = false;  // still touching at the end: not out
+      if (!ok || last == 0) {
         ++rejected;
         continue;
       }
-      const geometry::Pose2& end = traj.back();
+      const geometry::Pose2& end = traj[last];
       const float pd = gridAt(path_dist_, end.x, end.y);
       const float gd = gridAt(goal_dist_, end.x, end.y);
       const double fx = end.x + params_.forward_point_distance * std::cos(end.yaw);
@@ -224,10 +253,13 @@ ControlResult DwaController::computeVelocity(const ControlInput& in) {
         score += params_.goal_distance_bias * 2.0 *
                  std::hypot(end.x - local_goal.x, end.y - local_goal.y);
       }
-      if (score < best) {
+      // A rollout cut short by a later collision is taken only when no whole one is free.
+      const bool cut = collided;
+      if (cut != best_cut ? !cut : score < best) {
         best = score;
+        best_cut = cut;
         best_cmd = cmd;
-        best_traj = traj;
+        best_traj.assign(traj.begin(), traj.begin() + static_cast<std::ptrdiff_t>(last) + 1);
       }
     }
   }

@@ -214,6 +214,25 @@ std::uint8_t footprintCost(const Costmap& costmap, const Footprint& footprint,
   return worst;
 }
 
+int footprintLethalCells(const Costmap& costmap, const Footprint& footprint,
+                         const geometry::Pose2& pose) {
+  const Footprint f = transformed(footprint, pose);
+  int count = 0, px = 0, py = 0;
+  for (std::size_t i = 0; i <= f.size(); ++i) {
+    int cx, cy;
+    costmap.worldToCellUnbounded(f[i % f.size()].x, f[i % f.size()].y, &cx, &cy);
+    if (i > 0) {
+      traceLine(px, py, cx, cy, [&](int x, int y) {
+        if (!(x == px && y == py) && costmap.get(x, y, kNoInformation) >= kLethal) ++count;
+        return true;
+      });
+    }
+    px = cx;
+    py = cy;
+  }
+  return count;
+}
+
 std::vector<std::pair<int, int>> footprintCells(const Costmap& costmap, const Footprint& footprint,
                                                 const geometry::Pose2& pose) {
   std::vector<std::pair<int, int>> cells;

@@ -15,6 +15,9 @@ NavNodeParams defaultNavParams() {
   p.local_costmap.width = 5.0;
   p.local_costmap.height = 5.0;
   p.local_costmap.track_unknown_space = false;
+  // The local costmap is what the sensors saw around the robot, in odom: the map's walls
+  // there would sit wherever the localiser's error puts them, doubling a wall the laser sees.
+  p.local_costmap.static_map = false;
   shareSettings(&p);
   return p;
 }

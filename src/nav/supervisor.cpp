@@ -276,7 +276,9 @@ bool Supervisor::tryPlan(const CycleInput& in) {
   return false;
 }
 
-void Supervisor::startRecovery(const std::string& why, double now) {
+void Supervisor::startRecovery(const std::string& reason, const CycleInput& in) {
+  const double now = in.now;
+  const std::string why = reason + fmt(" at (%.2f, %.2f)", in.robot_global.x, in.robot_global.y);
   failure_ = why;
   if (next_recovery_ >= sequence_.size()) {
     std::string tried;
@@ -418,7 +420,7 @@ CycleOutput Supervisor::step(const CycleInput& in) {
       resetProgress(in);
       if (!std::isfinite(remaining_at_recovery_)) remaining_at_recovery_ = pathLength(plan_);
     } else if (in.now - last_plan_ok_ > params_.planner_patience) {
-      startRecovery(failure_ + fmt(" for %.1f s", in.now - last_plan_ok_), in.now);
+      startRecovery(failure_ + fmt(" for %.1f s", in.now - last_plan_ok_), in);
     }
     return out;
   }
@@ -428,7 +430,7 @@ CycleOutput Supervisor::step(const CycleInput& in) {
       params_.planner_frequency > 0.0 && in.now - last_plan_try_ >= 1.0 / params_.planner_frequency;
   if ((replan_now_ || replan_due) && !approach_.positionReached(in.robot_global, goal_used_)) {
     if (!tryPlan(in) && in.now - last_plan_ok_ > params_.planner_patience) {
-      startRecovery(failure_ + fmt(" for %.1f s", in.now - last_plan_ok_), in.now);
+      startRecovery(failure_ + fmt(" for %.1f s", in.now - last_plan_ok_), in);
       return out;
     }
   }
@@ -489,7 +491,7 @@ CycleOutput Supervisor::step(const CycleInput& in) {
     replan_now_ = true;  // the plan may run through something new: plan again next cycle
     failure_ = "the controller found no valid command: " + r.reason;
     if (in.now - last_control_ok_ > params_.controller_patience) {
-      startRecovery(failure_ + fmt(" for %.1f s", in.now - last_control_ok_), in.now);
+      startRecovery(failure_ + fmt(" for %.1f s", in.now - last_control_ok_), in);
       return out;
     }
   }
@@ -509,7 +511,7 @@ CycleOutput Supervisor::step(const CycleInput& in) {
              in.now - progress_time_ > params_.oscillation_timeout) {
     startRecovery(fmt("no progress: moved %.2f m in %.1f s (less than oscillation_distance %.2f m)",
                       moved, in.now - progress_time_, params_.oscillation_distance),
-                  in.now);
+                  in);
     out.cmd = Twist2{};
   }
   return out;

@@ -6,8 +6,12 @@
 // + path_distance_bias * (distance of the point forward_point_distance ahead from the plan, m)
 // + occdist_scale * (highest cost under the footprint along the rollout)
 // + twirling_scale * |w|.
-// A rollout whose footprint, grown by half a cell (what the outline's rasterisation may miss),
-// touches a lethal or unknown cell is discarded. Distances along
+// A rollout is admissible (Fox, Burgard & Thrun 1997) while its footprint, grown by half a cell
+// (what the outline's rasterisation may miss), stays off lethal and unknown cells for as long
+// as stopping from it takes (one period, then braking); a collision later cuts it short there,
+// where it is scored, and such a rollout is chosen only when no whole one is free. A robot that
+// already touches one (pushed by a bump, or the map shifted under it by the localiser) may take any
+// rollout that never gets deeper in and comes out: else it could never move again. Distances along
 // free cells come from Dijkstra on the costmap (base_local_planner's MapGrid). When the plan
 // leaves more than rotate_to_heading_angle off the heading, the robot first turns on the spot
 // (if the turn is clear); near the goal the speed is bounded so it can stop there.

@@ -54,6 +54,11 @@ Footprint transformed(const Footprint& footprint, const geometry::Pose2& pose);
 std::uint8_t footprintCost(const Costmap& costmap, const Footprint& footprint,
                            const geometry::Pose2& pose, std::uint8_t outside = kLethal);
 
+/// How many cells under the footprint's outline at `pose` are lethal or unknown (how deep a
+/// robot that already touches an obstacle is in it).
+int footprintLethalCells(const Costmap& costmap, const Footprint& footprint,
+                         const geometry::Pose2& pose);
+
 /// Every cell covered by the footprint at `pose` (outline and interior), clipped to the grid.
 std::vector<std::pair<int, int>> footprintCells(const Costmap& costmap, const Footprint& footprint,
                                                 const geometry::Pose2& pose);

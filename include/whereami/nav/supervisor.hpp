@@ -113,7 +113,7 @@ class Supervisor {
  private:
   void event(const std::string& text) { events_.push_back(text); }
   void abort(const std::string& why);
-  void startRecovery(const std::string& why, double now);
+  void startRecovery(const std::string& why, const CycleInput& in);
   bool runRecovery(const CycleInput& in, Twist2* cmd);  ///< true while it goes on
   bool tryPlan(const CycleInput& in);
   bool goalReachableInMap(const geometry::Pose2& from, std::string* why);
