@@ -15,6 +15,14 @@ std::uint8_t clearanceCost(double distance, double inscribed_radius, double infl
   return static_cast<std::uint8_t>(std::max(1.0, (kInscribed - 1) * factor));
 }
 
+double narrowDistance(const Footprint& footprint, double resolution) {
+  return circumscribedRadius(footprint) + 1.5 * resolution;
+}
+
+double planningInflationRadius(const Footprint& footprint, double resolution, double configured) {
+  return std::max(configured, narrowDistance(footprint, resolution) + resolution);
+}
+
 double halfWidth(const Footprint& footprint) {
   double w = 0.0;
   for (const auto& p : footprint) w = std::max(w, std::fabs(p.y));
@@ -125,8 +133,8 @@ PlanResult AStarPlanner::plan(const Costmap& costmap, const Footprint& footprint
   PlanResult r;
   r.goal_used = goal;
   const double inscribed = inscribedRadius(footprint);
-  setNarrowFrom(clearanceCost(circumscribedRadius(footprint), inscribed, params_.inflation_radius,
-                              params_.cost_scaling_factor));
+  setNarrowFrom(clearanceCost(narrowDistance(footprint, costmap.resolution()), inscribed,
+                              params_.inflation_radius, params_.cost_scaling_factor));
   int sx, sy, gx, gy;
   if (!costmap.worldToCell(start.x, start.y, &sx, &sy)) {
     r.reason = "the robot is outside the costmap";

@@ -104,16 +104,17 @@ class NavNode {
       nav::validate(params_);
       footprint_ = readFootprint();
       // Plans keep a turning robot clear only where the global costmap can tell distances up
-      // to its circumscribed radius apart (Nav2's advice): raise a smaller inflation there.
-      const double circumscribed = nav::circumscribedRadius(footprint_);
+      // to where it could turn on the spot: raise a smaller inflation there.
       auto& inflation = params_.global_costmap.inflation.inflation_radius;
-      if (inflation < circumscribed) {
+      const double needed =
+          nav::planningInflationRadius(footprint_, params_.global_costmap.resolution, inflation);
+      if (needed > inflation) {
         ROS_WARN(
-            "move_base: global_costmap/inflation_radius %.3f m is less than the footprint's "
-            "circumscribed radius %.3f m; the global costmap inflates to %.3f m so plans "
-            "leave the robot room to turn",
-            inflation, circumscribed, circumscribed);
-        inflation = circumscribed;
+            "move_base: global_costmap/inflation_radius %.3f m is less than the footprint "
+            "needs to turn on the spot (circumscribed radius %.3f m and a margin); the "
+            "global costmap inflates to %.3f m so plans leave it room",
+            inflation, nav::circumscribedRadius(footprint_), needed);
+        inflation = needed;
         nav::shareSettings(&params_);
       }
       if (params_.planner == "ompl") {

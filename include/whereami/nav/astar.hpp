@@ -1,7 +1,7 @@
 // 8-connected A* on a costmap, cost-aware as ROS global_planner: a step into a cell of cost c
 // costs its length (cells) times (neutral_cost + cost_factor * c); cells of cost >=
 // lethal_cost are walls, and cells where the robot could not turn on the spot (nearer an
-// obstacle than its circumscribed radius: cost at or above clearanceCost of that radius) cost
+// obstacle than narrowDistance: cost at or above clearanceCost of that distance) cost
 // narrow_penalty more, so a path squeezes past an obstacle only where there is no roomier way
 // (a robot whose body reaches far ahead of its axle, like the alternative, sweeps that radius
 // when it turns at a corner). The heuristic (Euclidean distance times neutral_cost) is admissible

@@ -41,6 +41,15 @@ class GlobalPlanner {
 std::uint8_t clearanceCost(double distance, double inscribed_radius, double inflation_radius,
                            double cost_scaling_factor);
 
+/// How near an obstacle a robot's centre may come and still turn on the spot: the
+/// circumscribed radius, plus a cell and a half for the grid (distances run between cell
+/// centres) and the controller's own margin. A* penalises cells nearer than this.
+double narrowDistance(const Footprint& footprint, double resolution);
+
+/// The inflation radius a global costmap needs for that (Nav2 advises at least the
+/// circumscribed radius): `configured`, or narrowDistance plus a cell when that is more.
+double planningInflationRadius(const Footprint& footprint, double resolution, double configured);
+
 /// The widest lateral extent |y| of the footprint (the half-width of its swept band).
 double halfWidth(const Footprint& footprint);
 

@@ -20,7 +20,7 @@ nav::Costmap room(const nav::Footprint& fp) {
   for (int x = 0; x < 120; ++x) c.at(x, 0) = c.at(x, 79) = nav::kLethal;
   for (int y = 0; y < 80; ++y) c.at(0, y) = c.at(119, y) = nav::kLethal;
   for (int y = 0; y < 50; ++y) c.at(60, y) = nav::kLethal;
-  nav::inflate(c, nav::inscribedRadius(fp), {std::max(0.3, nav::circumscribedRadius(fp)), 10.0});
+  nav::inflate(c, nav::inscribedRadius(fp), {nav::planningInflationRadius(fp, 0.05, 0.3), 10.0});
   return c;
 }
 
@@ -45,7 +45,7 @@ TEST_P(DwaClosedLoop, FollowsThePlanToTheGoalWithinLimits) {
   const Pose2 goal{5.0, 1.0, -M_PI / 2};
   Pose2 robot{1.0, 1.0, M_PI / 2};
   nav::AStarParams ap;
-  ap.inflation_radius = std::max(0.3, nav::circumscribedRadius(fp));
+  ap.inflation_radius = nav::planningInflationRadius(fp, 0.05, 0.3);
   const auto plan = nav::AStarPlanner(ap).plan(c, fp, robot, goal);
   ASSERT_TRUE(plan.ok) << plan.reason;
   nav::DwaParams p;
