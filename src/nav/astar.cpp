@@ -66,57 +66,82 @@ std::vector<int> AStarPlanner::search(const Costmap& costmap, int start, int goa
   }
   if (++generation_ == 0) {
     std::fill(visited_.begin(), visited_.end(), 0);
+    std::fill(closed_.begin(), closed_.end(), 0);
     generation_ = 1;
   }
   const auto& cells = costmap.cells();
   const int sx = start % w, sy = start / w, gx = goal % w, gy = goal / w;
   const double escape2 = escape_cells * escape_cells;
-  auto passable = [&](int i) {
-    std::uint8_t c = cells[i];
-    if (c == kNoInformation) return params_.allow_unknown;
-    if (c < params_.lethal_cost) return true;
-    if (c >= kLethal) return false;
-    const int x = i % w, y = i / w;
-    return double(x - sx) * (x - sx) + double(y - sy) * (y - sy) <= escape2;
-  };
-  auto heuristic = [&](int i) {
-    const int x = i % w, y = i / w;
-    return static_cast<float>(std::hypot(x - gx, y - gy) * params_.neutral_cost);
+  // Per cost value: the weight of entering such a cell, or < 0 when it cannot be entered
+  // (-2: only near the start, the escape from a wall).
+  float weight[256];
+  for (int c = 0; c < 256; ++c) {
+    const auto v = static_cast<std::uint8_t>(c);
+    if (v == kNoInformation) {
+      weight[c] = params_.allow_unknown ? static_cast<float>(cellWeight(v)) : -1.0f;
+    } else if (v < params_.lethal_cost) {
+      weight[c] = static_cast<float>(cellWeight(v));
+    } else {
+      weight[c] = v >= kLethal ? -1.0f : -2.0f;
+    }
+  }
+  // Octile distance times the neutral cost: the exact cost of an obstacle-free 8-connected
+  // path through free cells, so admissible and consistent, and much tighter than Euclidean
+  // (fewer cells expanded on open ground).
+  const float diag_extra = static_cast<float>(std::sqrt(2.0) - 1.0);
+  const float neutral = static_cast<float>(params_.neutral_cost);
+  auto heuristic = [&](int x, int y) {
+    const int dx = std::abs(x - gx), dy = std::abs(y - gy);
+    return (static_cast<float>(std::max(dx, dy)) +
+            diag_extra * static_cast<float>(std::min(dx, dy))) *
+           neutral;
   };
   using Entry = std::pair<float, int>;  // (f, cell)
   std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
+  if (closed_.size() != n) closed_.assign(n, 0);
   g_[start] = 0.0f;
   parent_[start] = -1;
   visited_[start] = generation_;
-  open.emplace(heuristic(start), start);
+  open.emplace(heuristic(sx, sy), start);
   constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
   constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
-  const double kDiag = std::sqrt(2.0);
+  const float kLen[8] = {1.0f, 1.0f, 1.0f, 1.0f, static_cast<float>(std::sqrt(2.0)),
+                         static_cast<float>(std::sqrt(2.0)), static_cast<float>(std::sqrt(2.0)),
+                         static_cast<float>(std::sqrt(2.0))};
   std::size_t expanded = 0;
   bool found = false;
   while (!open.empty()) {
-    const auto [f, cur] = open.top();
+    const int cur = open.top().second;
     open.pop();
     if (cur == goal) {
       found = true;
       break;
     }
-    // Stale entry (a cheaper one was pushed since).
-    if (f > g_[cur] + heuristic(cur) + 1e-3f) continue;
+    // Expanded already (a stale entry: the heuristic is consistent, the first was optimal).
+    if (closed_[cur] == generation_) continue;
+    closed_[cur] = generation_;
     if (cancel && (expanded++ & 4095) == 0 && cancel()) return {};
     const int x = cur % w, y = cur / w;
+    const float gc = g_[cur];
     for (int k = 0; k < 8; ++k) {
       const int nx = x + kDx[k], ny = y + kDy[k];
       if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
       const int nb = ny * w + nx;
-      if (!passable(nb)) continue;
-      const float step = static_cast<float>((k < 4 ? 1.0 : kDiag) * cellWeight(cells[nb]));
-      const float ng = g_[cur] + step;
+      float wt = weight[cells[nb]];
+      if (wt < 0.0f) {
+        if (wt < -1.5f &&
+            double(nx - sx) * (nx - sx) + double(ny - sy) * (ny - sy) <= escape2) {
+          wt = static_cast<float>(cellWeight(cells[nb]));
+        } else {
+          continue;
+        }
+      }
+      const float ng = gc + kLen[k] * wt;
       if (visited_[nb] == generation_ && ng >= g_[nb]) continue;
       visited_[nb] = generation_;
       g_[nb] = ng;
       parent_[nb] = cur;
-      open.emplace(ng + heuristic(nb), nb);
+      open.emplace(ng + heuristic(nx, ny), nb);
     }
   }
   if (!found) return {};

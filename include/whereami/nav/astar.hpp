@@ -4,7 +4,7 @@
 // obstacle than narrowDistance: cost at or above clearanceCost of that distance) cost
 // narrow_penalty more, so a path squeezes past an obstacle only where there is no roomier way
 // (a robot whose body reaches far ahead of its axle, like the alternative, sweeps that radius
-// when it turns at a corner). The heuristic (Euclidean distance times neutral_cost) is admissible
+// when it turns at a corner). The heuristic (octile distance times neutral_cost) is admissible
 // and consistent, so the path is optimal in that metric (a test checks it against Dijkstra).
 // The path is then shortened by line-of-sight shortcuts that are no costlier in the same metric
 // and keep the footprint clear, and given headings along its tangents.
@@ -56,7 +56,8 @@ class AStarPlanner : public GlobalPlanner {
   // Search buffers, kept between calls (a plan allocates nothing once warmed up).
   mutable std::vector<float> g_;
   mutable std::vector<int> parent_;
-  mutable std::vector<std::uint32_t> visited_;  ///< generation stamp per cell
+  mutable std::vector<std::uint32_t> visited_;  ///< generation stamp per cell: reached
+  mutable std::vector<std::uint32_t> closed_;   ///< generation stamp per cell: expanded
   mutable std::uint32_t generation_ = 0;
 };
 
