@@ -5,6 +5,8 @@
 #include <queue>
 #include <stdexcept>
 
+#include "whereami/map/distance_transform.hpp"
+
 namespace whereami::nav {
 namespace {
 constexpr float kFar = 1e9f;
@@ -126,7 +128,15 @@ ControlResult DwaController::computeVelocity(const ControlInput& in) {
     r.reason = "the plan is blocked or outside the local costmap";
     return r;
   }
-  distanceGrid(cm, path_cells, &path_dist_);
+  // Off the plan: the straight distance to its nearest cell (an exact distance transform);
+  // to the local goal: along free cells, so a rollout is not drawn through a wall.
+  {
+    std::vector<std::uint8_t> on_path(cm.cells().size(), 0);
+    for (int c : path_cells) on_path[static_cast<std::size_t>(c)] = 1;
+    path_dist_ = map::distanceTo(cm.width(), cm.height(), on_path);
+    const float res = static_cast<float>(cm.resolution());
+    for (float& d : path_dist_) d *= res;
+  }
   distanceGrid(cm, {goal_cell}, &goal_dist_);
   const geometry::Pose2& local_goal = in.path[goal_index];
   const bool final_goal = goal_index + 1 == in.path.size();

@@ -1,7 +1,7 @@
 // A DWA-style sampling controller (after ROS dwa_local_planner, with its parameter names):
 // velocities reachable within one control period are sampled, each rolled out for sim_time
 // with the footprint checked on the local costmap at every step, and scored
-//   path_distance_bias * (distance of the end point from the plan, m)
+//   path_distance_bias * (distance of the end point from the plan, m; straight)
 // + goal_distance_bias * (distance of the end point from the local goal along free cells, m)
 // + path_distance_bias * (distance of the point forward_point_distance ahead from the plan, m)
 // + occdist_scale * (highest cost under the footprint along the rollout)
@@ -10,11 +10,11 @@
 // (what the outline's rasterisation may miss), stays off lethal and unknown cells for as long
 // as stopping from it takes (one period, then braking); a collision later cuts it short there,
 // where it is scored, and such a rollout is chosen only when no whole one is free. A robot that
-// already touches one (pushed by a bump, or the map shifted under it by the localiser) may take any
-// rollout that never gets deeper in and comes out: else it could never move again. Distances along
-// free cells come from Dijkstra on the costmap (base_local_planner's MapGrid). When the plan
-// leaves more than rotate_to_heading_angle off the heading, the robot first turns on the spot
-// (if the turn is clear); near the goal the speed is bounded so it can stop there.
+// already touches something (pushed by a bump) may take any rollout that never gets deeper in
+// and comes out: else it could never move again. The distance to the local goal along free
+// cells comes from Dijkstra on the costmap (base_local_planner's MapGrid). When the plan leaves
+// more than rotate_to_heading_angle off the heading, the robot first turns on the spot (if the
+// turn is clear); near the goal the speed is bounded so it can stop there.
 #pragma once
 
 #include <vector>
