@@ -24,7 +24,6 @@
 #include <iostream>
 #include <memory>
 #include <optional>
-#include <set>
 #include <string>
 
 #include "whereami/ekf/ekf_localiser.hpp"
@@ -33,6 +32,7 @@
 #include "whereami/ros/frames.hpp"
 #include "whereami/ros/laser_scan.hpp"
 #include "whereami/ros/localiser_io.hpp"
+#include "whereami/ros/param_table.hpp"
 #include "whereami/sim/world.hpp"
 
 namespace {
@@ -42,43 +42,6 @@ namespace ekf = whereami::ekf;
 namespace conv = whereami::ros_conv;
 using TimeStep = conv::TimeJumpDetector::Step;
 
-/// Read every parameter of the table that is set; throws std::invalid_argument naming a
-/// parameter of the wrong type or sign.
-void readParams(const ros::NodeHandle& pnh, ekf::EkfNodeParams* p) {
-  for (const ekf::ParamRef& ref : ekf::paramTable(p)) {
-    if (!pnh.hasParam(ref.name)) continue;
-    bool ok = true;
-    if (auto* d = std::get_if<double*>(&ref.field)) {
-      ok = pnh.getParam(ref.name, **d);  // (an integer is read as a real too)
-    } else if (auto* i = std::get_if<int*>(&ref.field)) {
-      ok = pnh.getParam(ref.name, **i);
-    } else if (auto* b = std::get_if<bool*>(&ref.field)) {
-      ok = pnh.getParam(ref.name, **b);
-    } else if (auto* n = std::get_if<std::size_t*>(&ref.field)) {
-      int v = 0;
-      ok = pnh.getParam(ref.name, v) && v >= 0;
-      **n = static_cast<std::size_t>(v);
-    } else if (auto* s = std::get_if<std::string*>(&ref.field)) {
-      ok = pnh.getParam(ref.name, **s);
-    }
-    if (!ok) throw std::invalid_argument(ref.name + " has the wrong type (or is negative)");
-  }
-  ekf::validate(*p);
-}
-
-/// Private parameters the table does not know: most likely typos.
-std::vector<std::string> unknownParams(const ros::NodeHandle& pnh, ekf::EkfNodeParams* p) {
-  std::set<std::string> known;
-  for (const auto& ref : ekf::paramTable(p)) known.insert(pnh.resolveName(ref.name));
-  std::vector<std::string> names, unknown;
-  ros::param::getParamNames(names);
-  const std::string prefix = pnh.getNamespace() + "/";
-  for (const auto& n : names) {
-    if (n.rfind(prefix, 0) == 0 && !known.count(n)) unknown.push_back(n);
-  }
-  return unknown;
-}
-
 bool finite(const Pose2& p) {
   return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.yaw);
 }
@@ -87,7 +50,8 @@ class EkfNode {
  public:
   EkfNode() : pnh_("~"), tf_listener_(tf_buffer_), mounts_(tf_buffer_, "ekf") {
     try {
-      readParams(pnh_, &params_);
+      conv::readParamTable(pnh_, ekf::paramTable(&params_));
+      ekf::validate(params_);
       localiser_ = std::make_unique<ekf::EkfLocaliser>(params_.localiser);
       std::optional<whereami::sim::World> world;
       if (!params_.world.empty()) {
@@ -107,7 +71,7 @@ class EkfNode {
       fatal_ = e.what();
       return;
     }
-    for (const auto& n : unknownParams(pnh_, &params_)) {
+    for (const auto& n : conv::unknownParams(pnh_, ekf::paramTable(&params_))) {
       ROS_WARN("ekf: unknown parameter %s (ignored; see config/ekf.yaml)", n.c_str());
     }
   }
