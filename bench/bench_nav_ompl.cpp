@@ -30,9 +30,7 @@ namespace {
 namespace nav = whereami::nav;
 using whereami::geometry::Pose2;
 
-nav::Footprint benchmarkRobot() {
-  return {{-0.2, -0.15}, {0.2, -0.15}, {0.2, 0.15}, {-0.2, 0.15}};
-}
+nav::Footprint benchmarkRobot() { return {{-0.2, -0.15}, {0.2, -0.15}, {0.2, 0.15}, {-0.2, 0.15}}; }
 
 struct Scene {
   nav::Costmap costmap;

@@ -23,7 +23,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <csignal>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -88,21 +87,28 @@ TurnDrive turnDrive(const Pose2& a, const Pose2& b) {
   return m;
 }
 
-/// SE(2) for a robot that turns on the spot: the distance is the length driven plus
-/// kRotationWeight per radian turned, and interpolation follows the turn-drive-turn motion.
-/// Neither symmetric (the way back drives facing the other way) nor a metric.
+/// SE(2) for a robot that turns on the spot. Interpolation follows the turn-drive-turn motion;
+/// the distance is the length driven plus kRotationWeight per radian turned, the turns counted
+/// the cheaper way of driving the segment (forwards either way), so that it is symmetric and
+/// close to a metric and OMPL's nearest-neighbour structure (GNAT) works: searched linearly, as
+/// for a space that is not a metric, RRT* found a path across an 80 x 60 m map in 0.5 s in 1
+/// plan of 5 (bench_nav_ompl), with GNAT in 5 of 5. Motions are still checked (and returned) the
+/// way they go.
 class TurnDriveSpace : public ob::SE2StateSpace {
  public:
   TurnDriveSpace() { setName("TurnDrive" + getName()); }
-  bool isMetricSpace() const override { return false; }
-  bool hasSymmetricDistance() const override { return false; }
   bool hasSymmetricInterpolate() const override { return false; }
   double getMaximumExtent() const override {
     return getSubspace(0)->getMaximumExtent() + kRotationWeight * 2.0 * M_PI;
   }
   double distance(const ob::State* a, const ob::State* b) const override {
-    const TurnDrive m = turnDrive(toPose(a), toPose(b));
-    return m.length + kRotationWeight * (std::fabs(m.turn1) + std::fabs(m.turn2));
+    const Pose2 p = toPose(a), q = toPose(b);
+    const TurnDrive there = turnDrive(p, q);
+    if (there.length == 0.0) return kRotationWeight * std::fabs(there.turn1);
+    const TurnDrive back = turnDrive(q, p);
+    return there.length +
+           kRotationWeight * std::min(std::fabs(there.turn1) + std::fabs(there.turn2),
+                                      std::fabs(back.turn1) + std::fabs(back.turn2));
   }
   void interpolate(const ob::State* from, const ob::State* to, double t,
                    ob::State* state) const override {
@@ -142,7 +148,8 @@ class TurnDriveMotionValidator : public ob::MotionValidator {
         valid_pose_(std::move(valid)) {}
 
   bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
-    return count(walk(toPose(s1), toPose(s2), [&](const Pose2& p, double) { return valid_pose_(p); }));
+    return count(
+        walk(toPose(s1), toPose(s2), [&](const Pose2& p, double) { return valid_pose_(p); }));
   }
   bool checkMotion(const ob::State* s1, const ob::State* s2,
                    std::pair<ob::State*, double>& last_valid) const override {
@@ -156,7 +163,8 @@ class TurnDriveMotionValidator : public ob::MotionValidator {
       return true;
     });
     if (!ok) {
-      const double total = si_->distance(s1, s2);
+      const TurnDrive m = turnDrive(a, b);  // the interpolation's parameter: along the motion
+      const double total = m.length + kRotationWeight * (std::fabs(m.turn1) + std::fabs(m.turn2));
       last_valid.second = total > 0.0 ? last_u / total : 0.0;
       if (last_valid.first) setPose(last_valid.first, last);
     }
@@ -208,8 +216,96 @@ class TurnDriveMotionValidator : public ob::MotionValidator {
   std::function<bool(const Pose2&)> valid_pose_;
 };
 
-thread_local char g_dbg[256];
-struct DbgInit { DbgInit() { std::signal(SIGABRT, [](int) { std::fprintf(stderr, "LAST: %s\n", g_dbg); std::_Exit(3); }); } } g_dbg_init;
+/// OMPL 1.5.2's Dubins words take a turn within 5e-7 rad of a whole one as none and then assert
+/// that the curve still ends where it should to within 2e-6, which a long curve misses; Debian's
+/// build keeps the asserts, so planning with it aborted the process every minute or two. The
+/// same words (Shkel and Lumelsky, "Classification of the Dubins set", 2001, as OMPL writes
+/// them), without the asserts.
+class SafeDubinsSpace : public ob::DubinsStateSpace {
+ public:
+  explicit SafeDubinsSpace(double turning_radius) : ob::DubinsStateSpace(turning_radius, false) {}
+  double distance(const ob::State* a, const ob::State* b) const override {
+    return rho_ * shortest(a, b).length();
+  }
+  void interpolate(const ob::State* from, const ob::State* to, double t,
+                   ob::State* state) const override {
+    bool first = true;
+    DubinsPath path;
+    interpolate(from, to, t, first, path, state);
+  }
+  void interpolate(const ob::State* from, const ob::State* to, double t, bool& first,
+                   DubinsPath& path, ob::State* state) const override {
+    if (first) {
+      if (t >= 1.0) return copyState(state, to);
+      if (t <= 0.0) return copyState(state, from);
+      path = shortest(from, to);
+      first = false;
+    }
+    ob::DubinsStateSpace::interpolate(from, path, t, state);
+  }
+
+ private:
+  // OMPL's: a turn within 5e-7 rad of a whole one is none.
+  static double mod2pi(double x) {
+    if (x < 0.0 && x > -1e-7) return 0.0;
+    const double m = x - 2.0 * M_PI * std::floor(x / (2.0 * M_PI));
+    return 2.0 * M_PI - m < 0.5e-6 ? 0.0 : std::max(m, 0.0);
+  }
+  DubinsPath shortest(const ob::State* a, const ob::State* b) const {
+    const auto* s1 = a->as<StateType>();
+    const auto* s2 = b->as<StateType>();
+    const double dx = s2->getX() - s1->getX(), dy = s2->getY() - s1->getY();
+    const double d = std::sqrt(dx * dx + dy * dy) / rho_, th = std::atan2(dy, dx);
+    const double alpha = mod2pi(s1->getYaw() - th), beta = mod2pi(s2->getYaw() - th);
+    if (d < 1e-6 && std::fabs(alpha - beta) < 1e-6) return DubinsPath(dubinsPathType[0], 0, d, 0);
+    const double ca = std::cos(alpha), sa = std::sin(alpha), cb = std::cos(beta),
+                 sb = std::sin(beta);
+    constexpr double kZero = -1e-7;  // OMPL's: rounding below zero
+    DubinsPath best;                 // of infinite length
+    auto consider = [&](int type, double t, double p, double q) {
+      const DubinsPath path(dubinsPathType[type], mod2pi(t), p, mod2pi(q));
+      if (path.length() < best.length()) best = path;
+    };
+    double tmp = 2.0 + d * d - 2.0 * (ca * cb + sa * sb - d * (sa - sb));  // LSL
+    if (tmp >= kZero) {
+      const double theta = std::atan2(cb - ca, d + sa - sb);
+      consider(0, -alpha + theta, std::sqrt(std::max(tmp, 0.0)), beta - theta);
+    }
+    tmp = 2.0 + d * d - 2.0 * (ca * cb + sa * sb - d * (sb - sa));  // RSR
+    if (tmp >= kZero) {
+      const double theta = std::atan2(ca - cb, d - sa + sb);
+      consider(1, alpha - theta, std::sqrt(std::max(tmp, 0.0)), -beta + theta);
+    }
+    tmp = d * d - 2.0 + 2.0 * (ca * cb + sa * sb - d * (sa + sb));  // RSL
+    if (tmp >= kZero) {
+      const double p = std::sqrt(std::max(tmp, 0.0));
+      const double theta = std::atan2(ca + cb, d - sa - sb) - std::atan2(2.0, p);
+      consider(2, alpha - theta, p, beta - theta);
+    }
+    tmp = -2.0 + d * d + 2.0 * (ca * cb + sa * sb + d * (sa + sb));  // LSR
+    if (tmp >= kZero) {
+      const double p = std::sqrt(std::max(tmp, 0.0));
+      const double theta = std::atan2(-ca - cb, d + sa + sb) - std::atan2(-2.0, p);
+      consider(3, -alpha + theta, p, -beta + theta);
+    }
+    tmp = 0.125 * (6.0 - d * d + 2.0 * (ca * cb + sa * sb + d * (sa - sb)));  // RLR
+    if (std::fabs(tmp) < 1.0) {
+      const double p = 2.0 * M_PI - std::acos(tmp);
+      const double theta = std::atan2(ca - cb, d - sa + sb);
+      const double t = mod2pi(alpha - theta + 0.5 * p);
+      consider(4, t, p, alpha - beta - t + p);
+    }
+    tmp = 0.125 * (6.0 - d * d + 2.0 * (ca * cb + sa * sb - d * (sa - sb)));  // LRL
+    if (std::fabs(tmp) < 1.0) {
+      const double p = 2.0 * M_PI - std::acos(tmp);
+      const double theta = std::atan2(-ca + cb, d + sa - sb);
+      const double t = mod2pi(-alpha + theta + 0.5 * p);
+      consider(5, t, p, beta - alpha - t + p);
+    }
+    return best;
+  }
+};
+
 /// OMPL's Dubins or Reeds-Shepp space, checked (by OMPL's DiscreteMotionValidator) finely enough
 /// that no point of the footprint moves more than the longest valid segment between two checked
 /// poses (OMPL's own count measures the straight distance, not the curve), at every pose plan()
@@ -219,21 +315,10 @@ class SweptCurveSpace : public Curves {
  public:
   SweptCurveSpace(double turning_radius, double sweep_radius, double spacing)
       : Curves(turning_radius), factor_(1.0 + sweep_radius / turning_radius), spacing_(spacing) {}
-  double distance(const ob::State* a, const ob::State* b) const override {
-    dbg(a, b, -1);
-    return Curves::distance(a, b);
-  }
-  void interpolate(const ob::State* a, const ob::State* b, double t, ob::State* s) const override {
-    dbg(a, b, t);
-    Curves::interpolate(a, b, t, s);
-  }
-  static void dbg(const ob::State* a, const ob::State* b, double t) {
-    const Pose2 p = toPose(a), q = toPose(b);
-    std::snprintf(g_dbg, sizeof g_dbg, "%.17g %.17g %.17g -> %.17g %.17g %.17g t=%.17g", p.x, p.y, p.yaw, q.x, q.y, q.yaw, t);
-  }
   unsigned int validSegmentCount(const ob::State* a, const ob::State* b) const override {
     const double step = this->getLongestValidSegmentLength();
-    const int per_output = std::max(1, static_cast<int>(std::ceil(spacing_ * factor_ / step - 1e-9)));
+    const int per_output =
+        std::max(1, static_cast<int>(std::ceil(spacing_ * factor_ / step - 1e-9)));
     return static_cast<unsigned int>(outputSteps(this->distance(a, b), spacing_) * per_output);
   }
 
@@ -361,8 +446,7 @@ void validate(const OmplParams& p) {
                                 std::to_string(p.time_budget));
   }
   if (!std::isfinite(p.interpolation)) {
-    throw std::invalid_argument("ompl interpolation must be a number of metres (<= 0: the "
-                                "costmap's resolution)");
+    throw std::invalid_argument("ompl interpolation must be a number of metres (<= 0: the map's)");
   }
   if (p.lethal_cost < 1 || p.lethal_cost > 255) {
     throw std::invalid_argument("ompl lethal_cost must be a cost from 1 to 255, not " +
@@ -403,8 +487,8 @@ bool OmplPlanner::isValid(const Costmap& costmap, const Footprint& footprint,
   return poseValid(costmap, footprint, pose, params_.lethal_cost);
 }
 
-PlanResult OmplPlanner::plan(const Costmap& costmap, const Footprint& footprint,
-                             const Pose2& start, const Pose2& goal, const CancelChecker& cancel) {
+PlanResult OmplPlanner::plan(const Costmap& costmap, const Footprint& footprint, const Pose2& start,
+                             const Pose2& goal, const CancelChecker& cancel) {
   const Clock::time_point t0 = Clock::now();
   const auto budget = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(params_.time_budget));
@@ -441,11 +525,13 @@ PlanResult OmplPlanner::plan(const Costmap& costmap, const Footprint& footprint,
   if (!valid(goal)) {
     auto any = [](const Pose2&) { return true; };
     if (!nearestValid(map, goal, params_.default_tolerance, {goal.yaw}, valid, any, &r.goal_used)) {
-      r.reason = costmap.at(cx, cy) == kNoInformation && !params_.allow_unknown
-                     ? "the goal is in unknown space"
-                     : format("the goal is in an obstacle (no valid pose within "
-                              "default_tolerance %.2f m)",
-                              params_.default_tolerance);
+      if (costmap.at(cx, cy) == kNoInformation && !params_.allow_unknown) {
+        r.reason = "the goal is in unknown space";
+      } else {
+        r.reason =
+            format("the goal is in an obstacle (no valid pose within default_tolerance %.2f m)",
+                   params_.default_tolerance);
+      }
       return r;
     }
   }
@@ -473,6 +559,7 @@ PlanResult OmplPlanner::plan(const Costmap& costmap, const Footprint& footprint,
       r.reason = format("the start is in collision (no valid pose within %.2f m)", sweep);
       return r;
     }
+    from.yaw = normalizeAngle(from.yaw);
   }
 
   // The cancel checker, never called twice at once (PRM* polls from two threads), and sticky.
@@ -495,8 +582,8 @@ PlanResult OmplPlanner::plan(const Costmap& costmap, const Footprint& footprint,
     if (se2) {
       space = std::make_shared<TurnDriveSpace>();
     } else if (params_.state_space == "dubins") {
-      space = std::make_shared<SweptCurveSpace<ob::DubinsStateSpace>>(params_.turning_radius,
-                                                                      sweep, spacing);
+      space = std::make_shared<SweptCurveSpace<SafeDubinsSpace>>(params_.turning_radius, sweep,
+                                                                 spacing);
     } else {
       space = std::make_shared<SweptCurveSpace<ob::ReedsSheppStateSpace>>(params_.turning_radius,
                                                                           sweep, spacing);
@@ -567,7 +654,7 @@ PlanResult OmplPlanner::plan(const Costmap& costmap, const Footprint& footprint,
       // A straight (se2) or single-curve motion that is clear is the shortest path there is.
       path = og::PathGeometric(si, plan_from.get(), plan_to.get());
     } else {
-      ob::PlannerPtr planner = makePlanner(params_.planner, si);
+      const ob::PlannerPtr planner = makePlanner(params_.planner, si);
       planner->setProblemDefinition(pdef);
       planner->setup();
       const ob::PlannerTerminationCondition stop_cancelled(isCancelled);
@@ -643,7 +730,15 @@ PlanResult OmplPlanner::plan(const Costmap& costmap, const Footprint& footprint,
     // exact.
     const std::vector<ob::State*>& states = path.getStates();
     r.path.push_back(start);
-    if (escape) r.path.push_back(from);
+    if (escape) {  // straight out, unchecked
+      const int n = outputSteps(std::hypot(from.x - start.x, from.y - start.y), spacing);
+      for (int j = 1; j < n; ++j) {
+        const double t = static_cast<double>(j) / n;
+        r.path.push_back(
+            {start.x + t * (from.x - start.x), start.y + t * (from.y - start.y), start.yaw});
+      }
+      r.path.push_back(from);
+    }
     if (se2) {
       for (std::size_t k = 1; k < states.size(); ++k) {
         const Pose2 a = toPose(states[k - 1]), b = toPose(states[k]);

@@ -9,15 +9,26 @@
 // allow_unknown, unknown) cell and the centre's cell costs less than lethal_cost (253: the
 // centre stays out of inscribed cells, as A*'s).
 //  - "se2": the robot turns on the spot, so a motion between two poses is "turn to face the
-//    second, drive straight, turn to its heading", checked pose by pose about one cell of
-//    footprint travel apart (OMPL's DiscreteMotionValidator); the returned poses face along
-//    the path (the last keeps the goal's yaw), as A*'s.
-//  - "dubins" / "reeds_shepp": OMPL's curves of turning_radius (forwards only / either way);
-//    the returned poses keep the curves' headings.
+//    second, drive straight, turn to its heading"; it is checked pose by pose, no point of the
+//    footprint moving more than a cell between two (setStateValidityCheckingResolution), and at
+//    every pose returned along it (a validator of our own: OMPL's DiscreteMotionValidator samples
+//    evenly, between the returned poses). The returned poses face along the path (the last keeps
+//    the goal's yaw), as A*'s, and each vertex's turn is checked as the robot makes it, from the
+//    incoming to the outgoing direction.
+//  - "dubins" / "reeds_shepp": OMPL's curves of turning_radius (forwards only / either way),
+//    checked the same way by OMPL's DiscreteMotionValidator; the returned poses keep the curves'
+//    headings. (The Dubins words are computed here: OMPL 1.5.2's own fail an assert now and
+//    then on long curves, and Debian's build aborts the process.)
 // PRM* uses its roadmap's edges either way, so with "se2" and "dubins" its motions are checked
-// both ways. A goal in an obstacle moves to the nearest valid pose within default_tolerance; a
-// start in collision (a robot touching a wall) to the nearest valid pose within the
-// footprint's circumscribed radius, and the path still starts where the robot is.
+// both ways. A clear straight (or single-curve) motion to the goal is returned without sampling;
+// otherwise the planners refine their path until the budget ends (with simplify, until 80 % of
+// it once they have one, the simplifier taking the rest), so a plan takes time_budget.
+// Where a robot that turns on the spot cannot turn (facing an obstacle just ahead, in a slot),
+// it plans from the first pose straight ahead where it can, and to the last one straight behind
+// the goal, and drives the rest. A goal in an obstacle moves to the nearest valid pose within
+// default_tolerance; a start in collision (a robot touching a wall) to the nearest valid pose
+// within the footprint's circumscribed radius (where it can turn, if there is one), and the path
+// still starts where the robot is, its first step unchecked.
 //
 // Seeding: OMPL draws every generator's seed from one process-wide sequence, whose first seed
 // can be set only once, before the first generator exists (ompl::RNG::setSeed). The first
@@ -26,6 +37,8 @@
 // processSeed() which one is). A process that makes the same calls in the same order repeats
 // its plans only as far as the time budget allows: the planners stop on the clock, so how many
 // samples they draw depends on the machine, and PRM* grows its roadmap in a second thread.
+// The first planner also turns OMPL's console output (stderr) down to errors: it informs on
+// every plan, and warns on every plan that the se2 and dubins spaces are not symmetric.
 #pragma once
 
 #include <cstdint>
@@ -55,15 +68,14 @@ void validate(const OmplParams& params);
 class OmplPlanner : public GlobalPlanner {
  public:
   /// Validates `params` (std::invalid_argument) and, for the first planner of the process,
-  /// seeds OMPL and turns its console messages down to warnings.
+  /// seeds OMPL and turns its console messages down to errors.
   explicit OmplPlanner(const OmplParams& params = {});
   const char* name() const override { return "ompl"; }
   /// The path from `start` to `goal` (or the goal moved by default_tolerance) in the costmap's
   /// frame; `cost` is its length (m). `cancel` is polled between OMPL's iterations (from its
   /// worker thread too for PRM*, never two calls at once).
-  PlanResult plan(const Costmap& costmap, const Footprint& footprint,
-                  const geometry::Pose2& start, const geometry::Pose2& goal,
-                  const CancelChecker& cancel = {}) override;
+  PlanResult plan(const Costmap& costmap, const Footprint& footprint, const geometry::Pose2& start,
+                  const geometry::Pose2& goal, const CancelChecker& cancel = {}) override;
 
   /// Whether the robot may stand at `pose` (the rule above).
   bool isValid(const Costmap& costmap, const Footprint& footprint,

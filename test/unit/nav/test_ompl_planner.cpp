@@ -326,12 +326,18 @@ TEST(OmplPlanner, StartTouchingAWallStillPlans) {
   EXPECT_DOUBLE_EQ(r.path.front().x, start.x);
   EXPECT_DOUBLE_EQ(r.path.front().y, start.y);
   EXPECT_DOUBLE_EQ(r.path.back().x, goal.x);
-  // Past the escape (the second pose, within the circumscribed radius), all clear.
-  ASSERT_GE(r.path.size(), 3u);
-  EXPECT_LE(std::hypot(r.path[1].x - start.x, r.path[1].y - start.y),
+  // Straight out to a valid pose within the circumscribed radius, and all clear from there.
+  std::size_t out = 1;
+  while (out < r.path.size() && nav::footprintCost(c, fp, r.path[out]) >= nav::kLethal) ++out;
+  ASSERT_LT(out, r.path.size());
+  EXPECT_LE(std::hypot(r.path[out].x - start.x, r.path[out].y - start.y),
             nav::circumscribedRadius(fp) + 1e-9);
   for (std::size_t i = 1; i < r.path.size(); ++i) {
-    EXPECT_LT(nav::footprintCost(c, fp, r.path[i]), nav::kLethal) << "pose " << i;
+    EXPECT_LE(std::hypot(r.path[i].x - r.path[i - 1].x, r.path[i].y - r.path[i - 1].y),
+              2 * kRes + 1e-9);
+    if (i > out) {
+      EXPECT_LT(nav::footprintCost(c, fp, r.path[i]), nav::kLethal) << "pose " << i;
+    }
   }
 }
 
