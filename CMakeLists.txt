@@ -256,6 +256,7 @@ if(CATKIN_ENABLE_TESTING)
   endforeach()
   foreach(robot benchmark alternative)
     add_rostest(test/ros/nav.test ARGS robot:=${robot})
+    add_rostest(test/ros/nav_trials.test ARGS robot:=${robot})
   endforeach()
   add_rostest(test/ros/screenshot.test)
 

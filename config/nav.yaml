@@ -18,6 +18,7 @@ backup_speed: 0.1                # [m/s] reversing speed of the back-up
 recovery_rotation_speed: 1.0     # [rad/s] the rotate recovery's turn rate
 progress_reset_distance: 1.0     # [m] the remaining route must shrink by this to re-arm the recoveries
 max_bumps: 5                     # contacts per goal before the goal is aborted
+bump_debounce: 1.0               # [s] contacts closer together than this are one bump (a robot braking against what it hit)
 localisation_timeout: 2.0        # [s] without a robot pose (tf) or laser before the goal is aborted
 xy_goal_tolerance: 0.05          # [m] arrival: position within this (both controllers)
 yaw_goal_tolerance: 0.05         # [rad] arrival: heading within this

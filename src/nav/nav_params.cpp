@@ -126,6 +126,7 @@ std::vector<ParamRef> paramTable(NavNodeParams* p) {
       {"recovery_rotation_speed", &s.recovery_rotation_speed},
       {"progress_reset_distance", &s.progress_reset_distance},
       {"max_bumps", &s.max_bumps},
+      {"bump_debounce", &s.bump_debounce},
       {"localisation_timeout", &s.localisation_timeout},
       {"xy_goal_tolerance", &s.tolerance.xy_goal_tolerance},
       {"yaw_goal_tolerance", &s.tolerance.yaw_goal_tolerance},

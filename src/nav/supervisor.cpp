@@ -81,6 +81,7 @@ void validate(const SupervisorParams& p) {
   positive(p.recovery_rotation_speed, "recovery_rotation_speed");
   positive(p.progress_reset_distance, "progress_reset_distance");
   if (p.max_bumps < 1) throw std::invalid_argument("max_bumps must be >= 1");
+  if (!(p.bump_debounce >= 0.0)) throw std::invalid_argument("bump_debounce must be >= 0");
   positive(p.localisation_timeout, "localisation_timeout");
   if (!(p.default_tolerance >= 0.0)) throw std::invalid_argument("default_tolerance must be >= 0");
   positive(p.tolerance.xy_goal_tolerance, "xy_goal_tolerance");
@@ -170,6 +171,7 @@ bool Supervisor::setGoal(const geometry::Pose2& goal, double now, std::string* w
   next_recovery_ = 0;
   recoveries_run_ = 0;
   bumps_ = 0;
+  last_bump_ = -1e9;
   pending_bump_ = false;
   remaining_at_recovery_ = INFINITY;
   progress_time_ = now;
@@ -190,8 +192,14 @@ void Supervisor::cancel() {
 
 void Supervisor::onContact(const Point2& contact_in_base, double now) {
   (void)contact_in_base;
-  (void)now;
   if (!active()) return;
+  // The same touch, still pressing while the back-off brakes (contact flickers as the robot
+  // is pushed back): not a new bump.
+  if (now - last_bump_ < params_.bump_debounce) {
+    last_bump_ = now;
+    return;
+  }
+  last_bump_ = now;
   ++bumps_;
   if (bumps_ > params_.max_bumps) {
     abort("the robot touched obstacles " + std::to_string(bumps_) +
@@ -353,7 +361,11 @@ bool Supervisor::runRecovery(const CycleInput& in, Twist2* cmd) {
       const double look = std::min(0.1, params_.backup_distance - moved + 0.02);
       behind.x -= look * std::cos(behind.yaw);
       behind.y -= look * std::sin(behind.yaw);
-      if (footprintCost(local, fp, behind, kNoInformation) >= kLethal) {
+      // Blocked when reversing meets something new: the front may still touch what was hit
+      // (the odometry slips while the robot brakes against it).
+      if (footprintCost(local, fp, behind, kNoInformation) >= kLethal &&
+          footprintLethalCells(local, fp, behind) >
+              footprintLethalCells(local, fp, in.robot_local)) {
         event(std::string("recovery ") + toString(running_) + ": blocked behind; stopped");
         return false;
       }

@@ -328,6 +328,14 @@ class NavNode {
     last_collisions_ = msg->collisions;
     in_contact_ = msg->in_contact;
     if (!onset || !supervisor_ || !have_pose_) return;
+    // Onsets in quick succession are one touch (the robot flickers in and out of contact
+    // while it brakes against, then backs away from, what it hit): mark it once, where it
+    // first happened, on the side it was driving into.
+    const double now = ros::Time::now().toSec();
+    const bool same_touch =
+        now - last_touch_ < params_.supervisor.bump_debounce && now >= last_touch_;
+    last_touch_ = now;
+    if (same_touch) return;
     // Which side touched: the way the robot was driving (a front or rear bumper).
     nav::Point2 contact{0.0, 0.0};
     double front = 0.0, rear = 0.0;
@@ -335,8 +343,10 @@ class NavNode {
       front = std::max(front, p.x);
       rear = std::min(rear, p.x);
     }
-    contact.x = last_cmd_.v < -1e-3 ? rear : front;
-    const double now = ros::Time::now().toSec();
+    // By the measured motion (odom): a robot told to reverse away from what it hit is still
+    // moving into it for a moment, and a bounce then must not be taken for a touch behind.
+    const double moving = std::fabs(velocity_.v) > 0.01 ? velocity_.v : last_cmd_.v;
+    contact.x = moving < 0.0 ? rear : front;
     for (CostmapHandle* h : {&global_, &local_}) {
       if (auto* b = h->costmap->layer<nav::BumperLayer>()) {
         b->addContact(footprint_, h == &global_ ? robot_global_ : robot_local_, contact, now);
@@ -727,6 +737,7 @@ class NavNode {
   Pose2 robot_global_, robot_local_, odom_in_map_;
   bool have_pose_ = false, have_odom_in_map_ = false, was_driving_ = false, in_contact_ = false;
   uint32_t last_collisions_ = 0;
+  double last_touch_ = -1e9;
   nav::Twist2 velocity_, last_cmd_;
   ros::Time last_cycle_, last_scan_wall_;
   double cycle_time_ = 0.0, last_status_time_ = -1e9;

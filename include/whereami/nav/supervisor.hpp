@@ -50,6 +50,7 @@ struct SupervisorParams {
   double recovery_rotation_speed = 1.0;  ///< rad/s
   double progress_reset_distance = 1.0;  ///< m of plan shortened that re-arms the recoveries
   int max_bumps = 5;                     ///< contacts per goal before aborting
+  double bump_debounce = 1.0;            ///< s, contacts closer together are one bump
   double localisation_timeout = 2.0;     ///< s without a robot pose before aborting
   double default_tolerance = 0.2;        ///< m, the planner's: a goal in an obstacle may move
   GoalTolerance tolerance;
@@ -150,6 +151,7 @@ class Supervisor {
   double recovery_turned_ = 0.0, recovery_last_yaw_ = 0.0, recovery_started_ = 0.0;
   bool pending_bump_ = false;
   int recoveries_run_ = 0, bumps_ = 0;
+  double last_bump_ = -1e9;
   std::vector<std::string> events_;
 };
 

@@ -245,7 +245,16 @@ TEST(Supervisor, ABumpBacksOffThenGoesOn) {
   ASSERT_TRUE(rig.sup->setGoal({2.5, 1.0, 0.0}, 0.0, &why));
   for (int i = 0; i < 15; ++i) rig.step();
   const Pose2 at = rig.robot;
+  // As the node marks it: where the touch began, 0.07 m behind where the odometry (slipping
+  // while the robot braked against it) now puts the robot, so its front overlaps the mark.
+  Pose2 touched = at;
+  touched.x -= 0.07 * std::cos(at.yaw);
+  touched.y -= 0.07 * std::sin(at.yaw);
+  for (auto* c : {rig.global.get(), rig.local.get()}) {
+    c->layer<nav::BumperLayer>()->addContact(kBox, touched, {0.2, 0.0}, rig.t);
+  }
   rig.sup->onContact({0.2, 0.0}, rig.t);
+  rig.sup->onContact({0.2, 0.0}, rig.t + 0.2);  // the same touch, flickering: one bump
   rig.step();
   EXPECT_EQ(rig.sup->recovery(), "back_off");
   EXPECT_LT(rig.vel.v, 0.0);
