@@ -13,5 +13,8 @@
     <rosparam command="load" file="$(find whereami)/config/nav.yaml"/>
     <param name="planner" value="$(arg planner)"/>
     <param name="controller" value="$(arg controller)"/>
+    <!-- OMPL spends its whole time budget on every plan, in the control loop: plan once,
+         and again only when the plan fails (docs/nav.md, known gaps). -->
+    <param name="planner_frequency" value="0.0" if="$(eval planner == 'ompl')"/>
   </node>
 </launch>

@@ -36,6 +36,7 @@ class LaunchLint(unittest.TestCase):
         self.assertEqual(d["/move_base/controller_frequency"], 10.0)  # Table 3
         _, d = load("navigation:=true", "planner:=ompl", "controller:=rpp")
         self.assertEqual((d["/move_base/planner"], d["/move_base/controller"]), ("ompl", "rpp"))
+        self.assertEqual(d["/move_base/planner_frequency"], 0.0)  # OMPL: plan when needed
         started, _ = load("localiser:=mcl")
         self.assertNotIn("/move_base", started)
 

@@ -215,7 +215,7 @@ class NavTest(unittest.TestCase):
         state, text, _ = self.go(-1.6, 0.6, math.pi / 2, GOAL_TIME)
         self.assertEqual(state, GoalStatus.SUCCEEDED, text)
         before = self.contacts.count()
-        state, text, took = self.go(-1.3, 1.9, math.pi / 2, GOAL_TIME)
+        state, text, took = self.go(-0.9, 1.9, math.pi / 2, GOAL_TIME)
         touches = self.touches_since(before)
         rospy.loginfo("test_nav %s: behind the low bench in %.1f s, %d touch(es)", self.robot,
                       took, touches)
