@@ -258,6 +258,7 @@ if(CATKIN_ENABLE_TESTING)
     add_rostest(test/ros/nav.test ARGS robot:=${robot})
     add_rostest(test/ros/nav_trials.test ARGS robot:=${robot})
   endforeach()
+  add_rostest(test/ros/nav.test ARGS robot:=benchmark planner:=ompl controller:=rpp)
   add_rostest(test/ros/screenshot.test)
 
   catkin_add_nosetests(test/lint)

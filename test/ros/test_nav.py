@@ -192,8 +192,8 @@ class NavTest(unittest.TestCase):
         x, y, _ = pose_of(self.truth.latest())
         p0 = plan.poses[0].pose.position
         self.assertLess(math.hypot(p0.x - x, p0.y - y), 0.2)
-        p1 = plan.poses[-1].pose.position
-        self.assertLess(math.hypot(p1.x - 2.0, p1.y - 3.0), 0.01)
+        p1 = plan.poses[-1].pose.position  # the goal, or moved by default_tolerance (0.2 m)
+        self.assertLessEqual(math.hypot(p1.x - 2.0, p1.y - 3.0), 0.2)
         self.clear()
 
     def test_5_simple_goal_topic_goes_through_the_action(self):
