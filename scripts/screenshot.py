@@ -203,7 +203,8 @@ def expectations(config_path):
     """What a fully drawn frame of this config must show, read from its enabled displays:
     [(description, predicate on an (r, g, b) colour, minimum fraction of the screen)].
     A LaserScan/PointCloud in one flat colour must show that colour (its points are unlit),
-    an opaque Map in the 'map' scheme its occupied cells (near-black)."""
+    an opaque Map in the 'map' scheme its occupied cells (near-black), unless a costmap is
+    drawn over it (move_base's costmaps tint the walls)."""
     try:
         import yaml
         with open(config_path) as f:
@@ -231,8 +232,23 @@ def expectations(config_path):
                   float(d.get("Alpha", 1)) >= 0.99):
                 out.append(("%s occupied cells (near-black)" % d.get("Name", cls),
                             lambda p: max(p) <= 8, MIN_WALLS))
+            elif cls == "rviz/Map" and d.get("Color Scheme") == "costmap":
+                overlaid.append(d.get("Topic", ""))
+    overlaid = []
     walk((cfg.get("Visualization Manager") or {}).get("Displays"))
+    if overlaid and costmaps_published(overlaid):
+        out = [e for e in out if "occupied cells" not in e[0]]
     return out
+
+
+def costmaps_published(topics):
+    """Whether any of these costmap topics has a publisher (navigation is running)."""
+    try:
+        import rosgraph
+        published = {t for t, _ in rosgraph.Master("/whereami_screenshot").getPublishedTopics("")}
+    except Exception:
+        return False
+    return any(t in published for t in topics)
 
 
 def analyse(rgb, expected):
