@@ -31,8 +31,23 @@ void StaticLayer::updateCosts(Costmap& master, double) {
   const geometry::Pose2 costmap_in_grid = map_origin_.inverse().compose(map_in_costmap_.inverse());
   const double res = costs_.resolution();
   const double c = std::cos(costmap_in_grid.yaw), s = std::sin(costmap_in_grid.yaw);
-  const bool aligned =
-      std::fabs(costmap_in_grid.yaw) < 1e-9 && std::fabs(master.resolution() - res) < 1e-9;
+  // The global costmap on its own map: cell for cell, row by row (a whole-cell offset).
+  if (std::fabs(costmap_in_grid.yaw) < 1e-9 && std::fabs(master.resolution() - res) < 1e-12) {
+    const double sx = (costmap_in_grid.x + master.originX()) / res;
+    const double sy = (costmap_in_grid.y + master.originY()) / res;
+    const double rx = std::round(sx), ry = std::round(sy);
+    if (std::fabs(sx - rx) < 1e-6 && std::fabs(sy - ry) < 1e-6) {
+      const int dx = static_cast<int>(rx), dy = static_cast<int>(ry);
+      for (int cy = 0; cy < master.height(); ++cy) {
+        const int gy = cy + dy;
+        for (int cx = 0; cx < master.width(); ++cx) {
+          const int gx = cx + dx;
+          master.at(cx, cy) = costs_.contains(gx, gy) ? costs_.at(gx, gy) : beyond;
+        }
+      }
+      return;
+    }
+  }
   for (int cy = 0; cy < master.height(); ++cy) {
     double y0x, y0y;
     master.cellCentre(0, cy, &y0x, &y0y);
@@ -47,7 +62,6 @@ void StaticLayer::updateCosts(Costmap& master, double) {
       }
       master.at(cx, cy) = v;  // the first layer: overwrite
     }
-    (void)aligned;
   }
 }
 
@@ -257,11 +271,14 @@ LayeredCostmap::LayeredCostmap(const Costmap& geometry, const InflationParams& i
 void LayeredCostmap::addLayer(std::unique_ptr<Layer> layer) {
   layer->matchGeometry(master_);
   layers_.push_back(std::move(layer));
+  dirty_ = true;
 }
 
 void LayeredCostmap::centreOn(double x, double y) {
   if (!rolling_) return;
+  const double ox = master_.originX(), oy = master_.originY();
   master_.moveOrigin(x - 0.5 * master_.sizeX(), y - 0.5 * master_.sizeY(), kFreeSpace);
+  if (master_.originX() != ox || master_.originY() != oy) dirty_ = true;
   for (auto& l : layers_) l->matchGeometry(master_);
 }
 
@@ -269,10 +286,12 @@ void LayeredCostmap::update(double now) {
   master_.fill(kFreeSpace);
   for (auto& l : layers_) l->updateCosts(master_, now);
   inflate(master_, inscribed_, inflation_);
+  dirty_ = false;
 }
 
 void LayeredCostmap::clear() {
   for (auto& l : layers_) l->clear();
+  dirty_ = true;
 }
 
 }  // namespace whereami::nav

@@ -316,12 +316,16 @@ bool Supervisor::runRecovery(const CycleInput& in, Twist2* cmd) {
         if (auto* o = c->layer<ObstacleLayer>()) {
           const geometry::Pose2& r = c == global_ ? in.robot_global : in.robot_local;
           o->clearOutside(r.x, r.y, params_.conservative_reset_dist);
+          c->markDirty();
         }
       }
       return false;
     case RecoveryKind::kClearAll:
       for (LayeredCostmap* c : {global_, local_}) {
-        if (auto* o = c->layer<ObstacleLayer>()) o->clear();
+        if (auto* o = c->layer<ObstacleLayer>()) {
+          o->clear();
+          c->markDirty();
+        }
       }
       return false;
     case RecoveryKind::kRotate: {

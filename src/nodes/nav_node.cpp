@@ -319,6 +319,7 @@ class NavNode {
       layer->addObservation(nav::observationFromScan(
           scan->ranges, scan->angle_min, scan->angle_increment, scan->range_min, scan->range_max,
           laser, mount.flipped, h->params.obstacles.raytrace_range));
+      h->costmap->markDirty();
     }
   }
 
@@ -350,6 +351,7 @@ class NavNode {
     for (CostmapHandle* h : {&global_, &local_}) {
       if (auto* b = h->costmap->layer<nav::BumperLayer>()) {
         b->addContact(footprint_, h == &global_ ? robot_global_ : robot_local_, contact, now);
+        h->costmap->markDirty();
       }
     }
     ROS_WARN(
@@ -519,11 +521,15 @@ class NavNode {
       local_.costmap->centreOn(robot_local_.x, robot_local_.y);
       if (auto* s = local_.costmap->layer<nav::StaticLayer>()) {
         s->setMapInCostmap(odom_in_map_.inverse());
+        local_.costmap->markDirty();
       }
     }
+    // At update_frequency at most, and only when something changed (a scan, a contact, the
+    // window moved, a clearing) - or once a second, for marks that expire.
     for (CostmapHandle* h : {&global_, &local_}) {
-      if (in.now - h->last_update >= 1.0 / h->params.update_frequency - 1e-6 ||
-          in.now < h->last_update) {
+      const double since = in.now - h->last_update;
+      if (in.now < h->last_update || (since >= 1.0 / h->params.update_frequency - 1e-6 &&
+                                      (h->costmap->dirty() || since >= 1.0))) {
         h->costmap->update(in.now);
         h->last_update = in.now;
       }

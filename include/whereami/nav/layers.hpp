@@ -157,6 +157,10 @@ class LayeredCostmap {
   /// Rebuild the master: the layers in order, then inflation.
   void update(double now);
   void clear();
+  /// Something a layer holds changed (an observation, a contact): the next update matters.
+  /// A move of the rolling window, clear() and a new layer mark it too; update() unmarks it.
+  void markDirty() { dirty_ = true; }
+  bool dirty() const { return dirty_; }
   const Costmap& costmap() const { return master_; }
   const Footprint& footprint() const { return footprint_; }
   double inscribedRadius() const { return inscribed_; }
@@ -170,6 +174,7 @@ class LayeredCostmap {
   Footprint footprint_;
   double inscribed_ = 0.0, circumscribed_ = 0.0;
   bool rolling_ = false;
+  bool dirty_ = true;
   std::vector<std::unique_ptr<Layer>> layers_;
 };
 

@@ -211,3 +211,35 @@ TEST(LayeredCostmap, RollingWindowFollowsTheRobotAndInflates) {
   ASSERT_TRUE(lc.costmap().worldToCell(5.52, 5.02, &cx, &cy));
   EXPECT_EQ(lc.costmap().at(cx, cy), nav::kLethal);
 }
+
+TEST(StaticLayer, OnItsOwnMapCopiesCellForCellAsTheGeneralPathWould) {
+  whereami::map::OccupancyGrid map(30, 20, 0.05, {-1.0, -0.5, 0.0}, 0);
+  for (int i = 0; i < 30; ++i) map.at(i, (i * 7) % 20) = (i % 3 == 0) ? -1 : 100;
+  nav::StaticLayer layer(map, true);
+  nav::Costmap fast(34, 24, 0.05, -1.1, -0.6);  // two cells of margin: beyond reads unknown
+  layer.updateCosts(fast, 0.0);
+  nav::Costmap general(34, 24, 0.05, -1.1, -0.6);
+  layer.setMapInCostmap({0.0, 0.0, 1e-7});  // not aligned: the per-cell transform
+  layer.updateCosts(general, 0.0);
+  EXPECT_EQ(fast.cells(), general.cells());
+  int cx, cy;
+  ASSERT_TRUE(fast.worldToCell(-1.0 + 0.025, -0.5 + 0.025, &cx, &cy));
+  EXPECT_EQ(fast.at(cx, cy), nav::kNoInformation);  // map cell (0, 0): -1
+  EXPECT_EQ(fast.at(0, 0), nav::kNoInformation);    // beyond the map
+}
+
+TEST(LayeredCostmap, UpdatesMatterOnlyWhenSomethingChanged) {
+  const nav::Footprint box = {{-0.2, -0.15}, {0.2, -0.15}, {0.2, 0.15}, {-0.2, 0.15}};
+  nav::LayeredCostmap lc(nav::Costmap(40, 40, 0.05, -1.0, -1.0), {0.4, 10.0}, box, true);
+  lc.addLayer(std::make_unique<nav::ObstacleLayer>(nav::ObstacleParams{8.0, 10.0}));
+  EXPECT_TRUE(lc.dirty());
+  lc.update(0.0);
+  EXPECT_FALSE(lc.dirty());
+  lc.centreOn(0.0, 0.0);  // where it is already
+  EXPECT_FALSE(lc.dirty());
+  lc.centreOn(0.3, 0.0);
+  EXPECT_TRUE(lc.dirty());
+  lc.update(0.0);
+  lc.clear();
+  EXPECT_TRUE(lc.dirty());
+}
