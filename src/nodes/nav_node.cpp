@@ -305,7 +305,7 @@ class NavNode {
                             &base_in_odom)) {
       return;
     }
-    last_scan_wall_ = ros::Time::now();
+    last_scan_time_ = ros::Time::now();
     const conv::LaserMount mount = conv::laserMountFrom(mount_tf);
     const Pose2 laser_in_odom = base_in_odom.compose(Pose2{mount.x, mount.y, mount.yaw});
     for (CostmapHandle* h : {&local_, &global_}) {
@@ -462,8 +462,7 @@ class NavNode {
   void cycle() {
     const ros::WallTime t0 = ros::WallTime::now();
     const ros::Time now = ros::Time::now();
-    if (!last_cycle_.isZero() && now + ros::Duration(1.0) < last_cycle_) onTimeJump(now);
-    last_cycle_ = now;
+    if (clock_.observe(now) == conv::TimeJumpDetector::Step::kJumpedBack) onTimeJump(now);
     if (!global_.costmap) {
       ROS_WARN_THROTTLE(10.0, "move_base: waiting for the map");
       return;
@@ -490,7 +489,7 @@ class NavNode {
       have_odom_in_map_ = true;
     }
     if (params_.expected_scan_rate > 0.0) {
-      const double silent = last_scan_wall_.isZero() ? INFINITY : (now - last_scan_wall_).toSec();
+      const double silent = last_scan_time_.isZero() ? INFINITY : (now - last_scan_time_).toSec();
       if (silent > 1.0 / params_.expected_scan_rate) {
         in.sensors_ok = false;
         char buf[160];
@@ -538,7 +537,7 @@ class NavNode {
 
   void onTimeJump(const ros::Time& now) {
     ROS_WARN("move_base: time jumped back (%.3f s -> %.3f s); tf, costmaps and the goal reset",
-             last_cycle_.toSec(), now.toSec());
+             clock_.jumpedFrom().toSec(), now.toSec());
     tf_.clear();
     mounts_.clear();
     for (CostmapHandle* h : {&global_, &local_}) {
@@ -546,7 +545,7 @@ class NavNode {
       h->last_update = -1e9;
       h->last_publish = -1e9;
     }
-    last_scan_wall_ = ros::Time();
+    last_scan_time_ = ros::Time();
     if (supervisor_ && supervisor_->active()) {
       supervisor_->cancel();
       finishGoal(false, "time jumped back (the world was reset)");
@@ -745,7 +744,8 @@ class NavNode {
   uint32_t last_collisions_ = 0;
   double last_touch_ = -1e9;
   nav::Twist2 velocity_, last_cmd_;
-  ros::Time last_cycle_, last_scan_wall_;
+  conv::TimeJumpDetector clock_;  // on the control cycle's clock
+  ros::Time last_scan_time_;
   double cycle_time_ = 0.0, last_status_time_ = -1e9;
   std::size_t published_plan_size_ = 0;
   double published_plan_end_ = NAN;
