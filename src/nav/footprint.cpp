@@ -32,15 +32,18 @@ Footprint convexHull(std::vector<Point2> p) {
                       [](const Point2& a, const Point2& b) { return a.x == b.x && a.y == b.y; }),
           p.end());
   if (p.size() < 3) return p;
-  // Andrew's monotone chain.
+  // Andrew's monotone chain. Points within a hair (cross product 1e-8 m^2: 0.1 um off a
+  // 0.1 m edge) of a hull edge are dropped: a URDF's rotated cylinders project onto rows of
+  // points that are collinear but for rounding, and every vertex costs in each check.
+  constexpr double kCollinear = 1e-8;
   Footprint hull(2 * p.size());
   std::size_t k = 0;
   for (std::size_t i = 0; i < p.size(); ++i) {
-    while (k >= 2 && cross(hull[k - 2], hull[k - 1], p[i]) <= 1e-12) --k;
+    while (k >= 2 && cross(hull[k - 2], hull[k - 1], p[i]) <= kCollinear) --k;
     hull[k++] = p[i];
   }
   for (std::size_t i = p.size() - 1, t = k + 1; i > 0; --i) {
-    while (k >= t && cross(hull[k - 2], hull[k - 1], p[i - 1]) <= 1e-12) --k;
+    while (k >= t && cross(hull[k - 2], hull[k - 1], p[i - 1]) <= kCollinear) --k;
     hull[k++] = p[i - 1];
   }
   hull.resize(k - 1);

@@ -43,6 +43,8 @@ TEST(Footprint, BenchmarkRobotFromItsUrdf) {
   EXPECT_NEAR(max_y, 0.155, 1e-6);  // the wheels' outer faces
   EXPECT_NEAR(nav::inscribedRadius(f), 0.155, 1e-3);
   EXPECT_NEAR(nav::circumscribedRadius(f), std::hypot(0.25, 0.025), 1e-6);
+  // Chassis corners, wheel corners, camera corners: no run of near-collinear points.
+  EXPECT_LE(f.size(), 12u) << nav::toString(f);
 }
 
 // Alternative: the axle 0.15 m behind the chassis centre, so the chassis reaches 0.35 m ahead
