@@ -23,12 +23,6 @@ double planningInflationRadius(const Footprint& footprint, double resolution, do
   return std::max(configured, narrowDistance(footprint, resolution) + resolution);
 }
 
-double halfWidth(const Footprint& footprint) {
-  double w = 0.0;
-  for (const auto& p : footprint) w = std::max(w, std::fabs(p.y));
-  return w;
-}
-
 void setHeadings(Path* path, double goal_yaw) {
   Path& p = *path;
   for (std::size_t i = 0; i + 1 < p.size(); ++i) {
@@ -105,9 +99,8 @@ std::vector<int> AStarPlanner::search(const Costmap& costmap, int start, int goa
   open.emplace(heuristic(sx, sy), start);
   constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
   constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
-  const float kLen[8] = {1.0f, 1.0f, 1.0f, 1.0f, static_cast<float>(std::sqrt(2.0)),
-                         static_cast<float>(std::sqrt(2.0)), static_cast<float>(std::sqrt(2.0)),
-                         static_cast<float>(std::sqrt(2.0))};
+  const float diag = static_cast<float>(std::sqrt(2.0));
+  const float kLen[8] = {1.0f, 1.0f, 1.0f, 1.0f, diag, diag, diag, diag};
   std::size_t expanded = 0;
   bool found = false;
   while (!open.empty()) {
@@ -129,8 +122,7 @@ std::vector<int> AStarPlanner::search(const Costmap& costmap, int start, int goa
       const int nb = ny * w + nx;
       float wt = weight[cells[nb]];
       if (wt < 0.0f) {
-        if (wt < -1.5f &&
-            double(nx - sx) * (nx - sx) + double(ny - sy) * (ny - sy) <= escape2) {
+        if (wt < -1.5f && double(nx - sx) * (nx - sx) + double(ny - sy) * (ny - sy) <= escape2) {
           wt = static_cast<float>(cellWeight(cells[nb]));
         } else {
           continue;

@@ -106,7 +106,6 @@ void ObstacleLayer::addObservation(const LaserObservation& obs) {
   if (marks_.empty()) return;
   int ox, oy;
   marks_.worldToCellUnbounded(obs.origin.x, obs.origin.y, &ox, &oy);
-  const double res = marks_.resolution();
   for (std::size_t i = 0; i < obs.ends.size(); ++i) {
     double ex = obs.ends[i].x, ey = obs.ends[i].y;
     const double dx = ex - obs.origin.x, dy = ey - obs.origin.y;
@@ -124,7 +123,6 @@ void ObstacleLayer::addObservation(const LaserObservation& obs) {
       if (marks_.contains(x, y)) marks_.at(x, y) = kFreeSpace;
       return true;
     });
-    (void)res;
   }
   for (std::size_t i = 0; i < obs.ends.size(); ++i) {
     if (!obs.hit[i]) continue;

@@ -297,7 +297,6 @@ void Supervisor::startRecovery(const std::string& reason, const CycleInput& in) 
   }
   running_ = sequence_[next_recovery_++];
   state_ = NavState::kRecovering;
-  recovering_ = true;
   recovery_started_ = now;
   recovery_fresh_ = true;
   recovery_turned_ = 0.0;

@@ -50,9 +50,6 @@ double narrowDistance(const Footprint& footprint, double resolution);
 /// circumscribed radius): `configured`, or narrowDistance plus a cell when that is more.
 double planningInflationRadius(const Footprint& footprint, double resolution, double configured);
 
-/// The widest lateral extent |y| of the footprint (the half-width of its swept band).
-double halfWidth(const Footprint& footprint);
-
 /// Headings along the path's tangents (the last pose keeps the goal's yaw).
 void setHeadings(Path* path, double goal_yaw);
 

@@ -144,7 +144,6 @@ class Supervisor {
   // recoveries
   std::vector<RecoveryKind> sequence_;
   std::size_t next_recovery_ = 0;
-  bool recovering_ = false;
   bool recovery_fresh_ = false;  ///< the running recovery has not seen a cycle yet
   RecoveryKind running_ = RecoveryKind::kClearCostmaps;
   geometry::Pose2 recovery_start_;
