@@ -110,6 +110,7 @@ find_package(catkin REQUIRED COMPONENTS
   actionlib_msgs
   map_msgs
 )
+catkin_python_setup()  # src/whereami_tools (setup.py)
 add_message_files(DIRECTORY msg FILES Contacts.msg LocaliserStatus.msg NavStatus.msg)
 add_service_files(DIRECTORY srv FILES Teleport.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
@@ -174,6 +175,8 @@ catkin_install_python(PROGRAMS
   scripts/map_snapshot.py
   scripts/demo_tour.py
   scripts/screenshot.py
+  scripts/trial_node.py
+  scripts/experiment.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # ---------------------------------------------------------------------------
@@ -265,4 +268,5 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/ros/screenshot.test)
 
   catkin_add_nosetests(test/lint)
+  catkin_add_nosetests(test/unit/python)  # whereami_tools, no ROS
 endif()

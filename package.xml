@@ -53,6 +53,9 @@
   <exec_depend>rosgraph</exec_depend>
   <exec_depend>roslib</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>xvfb</exec_depend>
 
   <test_depend>rostest</test_depend>

@@ -17,6 +17,8 @@
   <arg name="yaw" default=""/>
   <!-- With localiser:=mcl, also run the EKF passively (no map->odom) for a head-to-head. -->
   <arg name="ekf_beside" default="false"/>
+  <!-- With localiser:=ekf, also run the MCL passively (no map->odom) for a head-to-head. -->
+  <arg name="mcl_beside" default="false"/>
 
   <!-- What is not there is refused when the launch file is read, naming the reason (an
        unknown name in $(eval) makes roslaunch stop with it and exit 1). -->
@@ -50,8 +52,9 @@
 
   <!-- The localiser starts from the spawn pose (x, y, yaw as the world has them; the world
        file's spawn when none is given) with amcl's default initial covariance. -->
-  <group if="$(eval localiser == 'mcl')">
+  <group if="$(eval localiser == 'mcl' or (localiser == 'ekf' and mcl_beside))">
     <include file="$(find whereami)/launch/mcl.launch.xml">
+      <arg name="tf_broadcast" value="$(eval localiser == 'mcl')"/>
       <arg name="x" value="$(arg x)"/>
       <arg name="y" value="$(arg y)"/>
       <arg name="yaw" value="$(arg yaw)"/>

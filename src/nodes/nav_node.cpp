@@ -305,6 +305,10 @@ class NavNode {
                             &base_in_odom)) {
       return;
     }
+    if (last_scan_time_.isZero()) {
+      ROS_INFO("move_base: laser (%s) heard: scan of %.3f s", scan_sub_.getTopic().c_str(),
+               stamp.toSec());
+    }
     last_scan_time_ = ros::Time::now();
     const conv::LaserMount mount = conv::laserMountFrom(mount_tf);
     const Pose2 laser_in_odom = base_in_odom.compose(Pose2{mount.x, mount.y, mount.yaw});
