@@ -24,6 +24,7 @@
   <arg name="kidnap_after" default="0"/>   <!-- m driven before the teleport (kidnap) -->
   <arg name="kidnap_to" default="[]"/>
   <arg name="extra_launch" default=""/>    <!-- the user's own nodes, started beside -->
+  <arg name="screenshots" default=""/>     <!-- a directory: rviz pictures at start, mid, goal -->
 
   <include file="$(find whereami)/launch/robot.launch.xml">
     <arg name="robot" value="$(arg robot)"/>
@@ -48,6 +49,7 @@
     <param name="out" value="$(arg out)"/>
     <param name="trajectory" value="$(arg trajectory)"/>
     <param name="beside" value="$(arg beside)"/>
+    <param name="screenshots" value="$(arg screenshots)"/>
     <param name="time_limit" value="$(arg time_limit)"/>
     <param name="stuck_time" value="$(arg stuck_time)"/>
     <param name="kidnap_after" value="$(arg kidnap_after)"/>

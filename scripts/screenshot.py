@@ -4,7 +4,7 @@ rendering), waits for the data rviz needs, starts rviz on that display with the 
 config, waits until rviz has drawn it, captures the screen to a PNG, and stops rviz and Xvfb.
 
     screenshot.py --out FILE.png [--config CONFIG.rviz] [--width 1280 --height 800]
-                  [--timeout 60]
+                  [--timeout 60] [--series DIR]
 
 Talks to the ROS master of ROS_MASTER_URI, which must already serve the stack (for example
 `roslaunch whereami benchmark.launch localiser:=truth`). Needs only Debian's rviz, xvfb and
@@ -39,6 +39,7 @@ MAX_CHANGED = 0.01         # "nearly identical": at most this fraction of pixels
 MIN_COLOURS = 64           # a drawn rviz window has many distinct colours,
 MAX_DARK = 0.5             # and is not mostly black (an unpainted render panel is)
 MIN_POINTS = 0.0002        # a flat-coloured scan display: this fraction of the screen in its colour
+REQUEST_DELAY = 0.5        # s rviz is given to draw before a requested capture
 MIN_WALLS = 0.015          # an opaque map: this fraction near-black (the UI alone has < 1 %)
 
 
@@ -541,11 +542,34 @@ def take(args, workdir):
         out_dir = os.path.dirname(os.path.abspath(args.out))
         os.makedirs(out_dir, exist_ok=True)
         write_png(args.out, args.width, args.height, rgb)
+        if args.series:
+            say("wrote %s (%dx%d); now capturing on request in %s"
+                % (args.out, args.width, args.height, args.series))
+            serve_series(args, display, check)
     finally:
         stop(rviz)
         if display is not None:
             display.close()
         stop(xvfb)
+
+
+def serve_series(args, display, check):
+    """--series DIR: while the scene moves, capture on request: for each DIR/NAME.request a
+    capture (rviz given REQUEST_DELAY s to draw what it has) to DIR/NAME.png, the request then
+    removed; until DIR/done appears. The experiment's trial node asks at its moments."""
+    done = os.path.join(args.series, "done")
+    while not os.path.exists(done):
+        check("waiting for a capture request in %s" % args.series)
+        requests = sorted(f for f in os.listdir(args.series) if f.endswith(".request"))
+        for req in requests:
+            time.sleep(REQUEST_DELAY)
+            rgb = display.capture(args.width, args.height)
+            png = os.path.join(args.series, req[:-len(".request")] + ".png")
+            write_png(png + ".tmp", args.width, args.height, rgb)
+            os.replace(png + ".tmp", png)
+            os.remove(os.path.join(args.series, req))
+            say("wrote %s" % png)
+        time.sleep(0.05)
 
 
 def main(argv=None):
@@ -560,6 +584,10 @@ def main(argv=None):
                    help="accept any settled frame: skip the checks derived from the config "
                         "(scan points in their flat colour, the map's occupied cells)")
     p.add_argument("--verbose", action="store_true", help="print each capture's statistics")
+    p.add_argument("--series", metavar="DIR",
+                   help="after --out, keep rviz running and capture DIR/NAME.png for every "
+                        "DIR/NAME.request that appears, until DIR/done exists (--timeout "
+                        "covers the whole series)")
     args = p.parse_args([a for a in (argv if argv is not None else sys.argv[1:])
                          if not a.startswith("__")])  # drop ROS remappings (rosrun, roslaunch)
 

@@ -152,8 +152,8 @@ class Runner:
             args += ["kidnap_after:=%r" % kid["after_m"], "kidnap_to:=[%r, %r, %r]" % tuple(kid["to"])]
         return args
 
-    def run_one(self, t):
-        name = "trial_%04d" % t["trial"]
+    def run_one(self, t, screenshots=""):
+        name = ("showcase_%s" % t["robot"]) if screenshots else "trial_%04d" % t["trial"]
         work = tempfile.mkdtemp(prefix=name + "_", dir=os.path.join(self.out, ".work"))
         row_path = os.path.join(work, "row.json")
         traj_rel = os.path.join("trajectories", name + ".csv")
@@ -163,7 +163,10 @@ class Runner:
                    ROS_HOME=work)
         env.pop("ROS_HOSTNAME", None)
         cmd = ["roslaunch", "-p", str(port), "--disable-title", "whereami", "trial.launch"] + \
-            self.launch_args(t, row_path, os.path.join(self.out, traj_rel))
+            self.launch_args(t, row_path, os.path.join(work, "trajectory.csv") if screenshots
+                             else os.path.join(self.out, traj_rel))
+        if screenshots:
+            cmd.append("screenshots:=%s" % screenshots)
         wall_limit = self.cfg["time_limit"] / max(self.cfg["real_time_factor"], 0.5) * 2 + 180
         wall0 = time.time()
         with open(log_path, "w") as log:
@@ -218,6 +221,34 @@ class Runner:
             else None
         shutil.rmtree(work, ignore_errors=True)
         return full
+
+    def showcase(self, trials):
+        """rviz screenshots (start, mid-route, goal) of a rerun of each robot's first trial:
+        a run of its own, so rviz's rendering never slows a scored trial. Returns the PNGs."""
+        shots_dir = os.path.join(self.out, "screenshots")
+        written = []
+        for robot in self.cfg["robots"]:
+            first = next((t for t in trials if t["robot"] == robot), None)
+            if first is None or self.stopping:
+                continue
+            series = os.path.join(shots_dir, "." + robot)
+            shutil.rmtree(series, ignore_errors=True)
+            os.makedirs(series)
+            print("experiment: rviz screenshots of %s (a rerun of trial %d)" % (robot,
+                                                                               first["trial"]),
+                  flush=True)
+            self.run_one(first, screenshots=series)
+            for name in ("start", "mid", "goal", "end"):
+                src = os.path.join(series, name + ".png")
+                if os.path.isfile(src):
+                    dst = os.path.join(shots_dir, "%s_%s.png" % (robot, name))
+                    os.replace(src, dst)
+                    written.append(dst)
+            shutil.rmtree(series, ignore_errors=True)
+        if not written:
+            print("experiment: warning: no rviz screenshot could be taken (logs/showcase_*.log)",
+                  file=sys.stderr)
+        return written
 
     def interrupt(self):
         self.stopping = True
@@ -367,15 +398,20 @@ def run(a):
         runner.interrupt()
     pool.shutdown(wait=True)
     progress.close()
+    if a.screenshots and not interrupted:
+        try:
+            runner.showcase(trials)
+        except KeyboardInterrupt:
+            interrupted = True
+            runner.interrupt()
     shutil.rmtree(os.path.join(out, ".work"), ignore_errors=True)
     rows.sort(key=lambda r: r["trial"])
     results_mod.write_results(csv_path, rows)
-    finish(out, rows, cfg, grid_source=cfg["world"], screenshots=a.screenshots and not
-           interrupted)
+    finish(out, rows, cfg, grid_source=cfg["world"])
     return 130 if interrupted else 0
 
 
-def finish(out, rows, cfg, grid_source, screenshots=False):
+def finish(out, rows, cfg, grid_source):
     from whereami_tools import report
     summary = report.write_report(out, rows, cfg, map_yaml=grid_source)
     print(summary)

@@ -11,6 +11,9 @@ Outcomes and metrics: docs/experiment.md."""
 import json
 import math
 import os
+import signal
+import subprocess
+import sys
 import threading
 import time
 
@@ -53,6 +56,7 @@ class Trial:
         self.kidnap_after = float(p("~kidnap_after", 0.0))  # m driven, then teleport
         self.kidnap_to = tuple(p("~kidnap_to", []))
         self.beside = p("~beside", "")
+        self.screenshots = p("~screenshots", "")  # a directory: rviz at start, mid, goal
         self.out = p("~out")
         self.traj = p("~trajectory")
         self.lock = threading.Lock()
@@ -148,6 +152,53 @@ class Trial:
             rospy.wait_for_service("global_localization", timeout=60.0)
             rospy.ServiceProxy("global_localization", Empty)()
 
+    # -- rviz screenshots (screenshot.py --series), for the report -------------------------
+    def start_screenshots(self):
+        """rviz on a private X server, its first picture (the start) taken before the goal
+        is sent, with the robot at rest; None when it cannot be had (the trial goes on)."""
+        os.makedirs(self.screenshots, exist_ok=True)
+        script = os.path.join(os.path.dirname(os.path.abspath(sys.argv[0])), "screenshot.py")
+        log = open(os.path.join(self.screenshots, "screenshot.log"), "w")
+        proc = subprocess.Popen(["/usr/bin/python3", script, "--series", self.screenshots,
+                                 "--out", os.path.join(self.screenshots, "start.png"),
+                                 "--timeout", "1200"], stdout=log, stderr=subprocess.STDOUT,
+                                start_new_session=True)
+        start = os.path.join(self.screenshots, "start.png")
+        try:
+            self.wait(lambda: os.path.exists(start) or proc.poll() is not None,
+                      "rviz's first picture", 180.0)
+        except RuntimeError as e:
+            rospy.logwarn("trial: no screenshots: %s", e)
+        if not os.path.exists(start):
+            rospy.logwarn("trial: no screenshots (screenshot.py: see %s)", log.name)
+            self.stop_screenshots(proc)
+            return None
+        return proc
+
+    def request_screenshot(self, proc, name, wait=False):
+        if proc is None:
+            return
+        with open(os.path.join(self.screenshots, name + ".request"), "w"):
+            pass
+        if wait:
+            png = os.path.join(self.screenshots, name + ".png")
+            try:
+                self.wait(lambda: os.path.exists(png) or proc.poll() is not None,
+                          "the %s screenshot" % name, 60.0)
+            except RuntimeError as e:
+                rospy.logwarn("trial: %s", e)
+
+    def stop_screenshots(self, proc):
+        if proc is None:
+            return
+        with open(os.path.join(self.screenshots, "done"), "w"):
+            pass
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+
     # -- the trial ---------------------------------------------------------------------------
     def run(self):
         wall0 = time.time()
@@ -162,6 +213,8 @@ class Trial:
         self.sleep_sim(1.0)
         truth, _ = self.truth_pose()
         self.prepare_localiser(truth)
+        shots = self.start_screenshots() if self.screenshots else None
+        mid_at = math.hypot(self.goal[0] - truth[0], self.goal[1] - truth[1]) / 2
         t0 = rospy.Time.now().to_sec()
         client.send_goal(_goal(self.goal[0], self.goal[1], self.goal[2], rospy.Time.now()))
         samples, beside_samples = [], []
@@ -181,6 +234,10 @@ class Trial:
                 samples.append((t, truth, self.estimate_at(stamp)))
                 with self.lock:
                     beside_samples.append((t, truth, self.beside_pose))
+                if shots is not None and mid_at is not None and \
+                        metrics.path_length([s[1] for s in samples]) >= mid_at:
+                    self.request_screenshot(shots, "mid")
+                    mid_at = None
                 if stuck.add(t, truth):
                     outcome = "stuck"
                     reason = ("no progress: moved less than %.2f m in %.0f s at (%.2f, %.2f)"
@@ -223,6 +280,8 @@ class Trial:
         if outcome != "reached":
             client.cancel_all_goals()
         self.cmd.publish(Twist())
+        self.request_screenshot(shots, "goal" if outcome == "reached" else "end", wait=True)
+        self.stop_screenshots(shots)
         with self.lock:
             touches = self.touches.count
             recoveries = self.max_recoveries
