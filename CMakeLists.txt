@@ -173,7 +173,6 @@ install(DIRECTORY maps config launch worlds urdf
 catkin_install_python(PROGRAMS
   scripts/generate_maps.py
   scripts/map_snapshot.py
-  scripts/demo_tour.py
   scripts/screenshot.py
   scripts/trial_node.py
   scripts/experiment.py
@@ -269,4 +268,6 @@ if(CATKIN_ENABLE_TESTING)
 
   catkin_add_nosetests(test/lint)
   catkin_add_nosetests(test/unit/python)  # whereami_tools, no ROS
+  # The experiment CLI end to end (its own roslaunch per trial): bring-your-own, crashed.
+  catkin_add_nosetests(test/ros/test_experiment_cli.py)
 endif()

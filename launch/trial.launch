@@ -49,6 +49,7 @@
     <param name="out" value="$(arg out)"/>
     <param name="trajectory" value="$(arg trajectory)"/>
     <param name="beside" value="$(arg beside)"/>
+    <param name="localiser" value="$(arg localiser)"/>
     <param name="screenshots" value="$(arg screenshots)"/>
     <param name="time_limit" value="$(arg time_limit)"/>
     <param name="stuck_time" value="$(arg stuck_time)"/>

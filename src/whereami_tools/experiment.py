@@ -195,7 +195,7 @@ class Runner:
             log_text = f.read()
         died = [(m.group(1), int(m.group(2))) for m in DIED.finditer(log_text)
                 if m.group(1) != "trial"]
-        if died and row.get("outcome") != "reached":
+        if died:
             row = dict(row, outcome="crashed",
                        reason="%s died (exit code %d)" % died[0] +
                        ("; the trial said: %s" % row["reason"] if row.get("reason") else ""))

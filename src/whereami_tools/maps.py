@@ -125,7 +125,8 @@ class GridMap:
 
     def clearance(self):
         """Distance (m) of every cell centre to the nearest cell that is not free (8-connected
-        chamfer distance, within 4 % of Euclidean); the map's edge counts as an obstacle."""
+        chamfer distance, within 8 % of Euclidean, to that cell's near face); the map's edge
+        counts as an obstacle."""
         if self._clearance is None:
             inf = float(self.width + self.height)
             d = np.where(self.cells == FREE, inf, 0.0)
@@ -146,7 +147,8 @@ class GridMap:
                 for c in range(w - 2, 0, -1):
                     if row[c + 1] + 1.0 < row[c]:
                         row[c] = row[c + 1] + 1.0
-            self._clearance = d[1:-1, 1:-1] * self.resolution
+            # centre-to-centre, less half a cell: to the obstacle cell's near face
+            self._clearance = np.maximum(d[1:-1, 1:-1] - 0.5, 0.0) * self.resolution
         return self._clearance
 
     def clearance_at(self, x, y):

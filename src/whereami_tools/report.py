@@ -234,14 +234,13 @@ def _section_table4(arms):
     lines = ["## Table 4: time to localise and time to goal, per trial", ""]
     if not arms:
         return lines + ["No trials.", ""]
+    # Row n: each arm's n-th trial (trial numbers run across the robots; the paper's rows
+    # number each robot's trials).
     by_arm_trial = {}
-    trials = []
     for arm in arms:
-        for row in sorted(arm.rows, key=_trial_key):
-            by_arm_trial[(arm.label, row.get("trial"))] = row
-            if row.get("trial") not in trials:
-                trials.append(row.get("trial"))
-    trials.sort(key=lambda t: (t is None, t if t is not None else 0))
+        for n, row in enumerate(sorted(arm.rows, key=_trial_key), start=1):
+            by_arm_trial[(arm.label, n)] = row
+    trials = list(range(1, max(len(arm.rows) for arm in arms) + 1))
     shown = trials[:TABLE4_MAX_TRIALS]
     lines += _table4_lines(arms, [_title(arm.label) for arm in arms], by_arm_trial, shown)
     if len(trials) > len(shown):

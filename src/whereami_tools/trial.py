@@ -47,6 +47,7 @@ class Trial:
     def __init__(self):
         p = rospy.get_param
         self.scenario = p("~scenario", "paper")
+        self.localiser = p("~localiser", "mcl")
         self.goal = tuple(p("~goal"))
         self.time_limit = float(p("~time_limit", 300.0))   # s of sim time from the goal
         self.stuck_window = float(p("~stuck_time", 30.0))  # s without moving stuck_distance
@@ -65,11 +66,17 @@ class Trial:
         self.nav = None
         self.max_recoveries = None
         self.touches = metrics.TouchCounter()
+        self.t0 = None            # sim time the goal was sent
+        self.converged_at = None  # since when the localiser says it has converged
         rospy.Subscriber("ground_truth", Odometry, self._on_truth, queue_size=50)
         try:
             from whereami.msg import Contacts, NavStatus
             rospy.Subscriber("contacts", Contacts, self._on_contacts, queue_size=200)
             rospy.Subscriber("move_base/nav_status", NavStatus, self._on_nav, queue_size=50)
+            from whereami.msg import LocaliserStatus
+            if self.localiser in ("mcl", "ekf"):
+                rospy.Subscriber(self.localiser + "/status", LocaliserStatus, self._on_status,
+                                 queue_size=50)
         except ImportError:  # pragma: no cover - the package's messages are always built
             pass
         if self.beside:
@@ -94,6 +101,13 @@ class Trial:
         with self.lock:
             self.nav = m
             self.max_recoveries = max(self.max_recoveries or 0, m.recoveries)
+
+    def _on_status(self, m):
+        with self.lock:
+            if m.converged and self.converged_at is None and self.t0 is not None:
+                self.converged_at = m.header.stamp.to_sec()
+            elif not m.converged:
+                self.converged_at = None
 
     def _on_beside(self, m):
         with self.lock:
@@ -133,19 +147,26 @@ class Trial:
         q = t.transform.rotation
         return (t.transform.translation.x, t.transform.translation.y, metrics.yaw_of(q))
 
+    def publish_initialpose(self, pose, var_xy, var_yaw):
+        msg = PoseWithCovarianceStamped()
+        msg.header.frame_id = "map"
+        msg.header.stamp = rospy.Time.now()
+        msg.pose.pose.position.x, msg.pose.pose.position.y = pose[0], pose[1]
+        msg.pose.pose.orientation.z = math.sin(pose[2] / 2)
+        msg.pose.pose.orientation.w = math.cos(pose[2] / 2)
+        cov = [0.0] * 36
+        cov[0] = cov[7] = var_xy
+        cov[35] = var_yaw
+        msg.pose.covariance = cov
+        self.initialpose.publish(msg)
+
     def prepare_localiser(self, truth):
+        if self.scenario != "global" and self.localiser == "none":
+            # The user's own localiser is told the start as rviz's 2D Pose Estimate would,
+            # with amcl's default initial covariance (ours start so from the launch file).
+            self.publish_initialpose(truth, 0.5 * 0.5, (math.pi / 12) ** 2)
         if self.scenario == "tracking":
-            msg = PoseWithCovarianceStamped()
-            msg.header.frame_id = "map"
-            msg.header.stamp = rospy.Time.now()
-            msg.pose.pose.position.x, msg.pose.pose.position.y = truth[0], truth[1]
-            msg.pose.pose.orientation.z = math.sin(truth[2] / 2)
-            msg.pose.pose.orientation.w = math.cos(truth[2] / 2)
-            cov = [0.0] * 36
-            cov[0] = cov[7] = 0.02 ** 2
-            cov[35] = 0.02 ** 2
-            msg.pose.covariance = cov
-            self.initialpose.publish(msg)
+            self.publish_initialpose(truth, 0.02 ** 2, 0.02 ** 2)
             self.wait(lambda: metrics.within(truth, self.estimate_at(rospy.Time(0)), 0.1, 0.1),
                       "the localiser to take the initial pose", 30.0)
         elif self.scenario == "global":
@@ -215,7 +236,7 @@ class Trial:
         self.prepare_localiser(truth)
         shots = self.start_screenshots() if self.screenshots else None
         mid_at = math.hypot(self.goal[0] - truth[0], self.goal[1] - truth[1]) / 2
-        t0 = rospy.Time.now().to_sec()
+        t0 = self.t0 = rospy.Time.now().to_sec()
         client.send_goal(_goal(self.goal[0], self.goal[1], self.goal[2], rospy.Time.now()))
         samples, beside_samples = [], []
         stuck = metrics.ProgressWatch(self.stuck_window, self.stuck_distance)
@@ -285,6 +306,7 @@ class Trial:
         with self.lock:
             touches = self.touches.count
             recoveries = self.max_recoveries
+            converged_at = self.converged_at
         if outcome != "reached" and touches > 0 and outcome in ("stuck", "timeout", "aborted"):
             reason = "touched something %d time(s); %s" % (touches, reason)
             outcome = "collision" if outcome != "aborted" else outcome
@@ -303,6 +325,8 @@ class Trial:
             "wall_time_s": time.time() - wall0,
             "beside_final_pos_err_m": b_final, "beside_rmse_pos_m": b_rmse,
             "beside_max_pos_err_m": b_max,
+            "converged_time_s": (max(0.0, converged_at - t0) if converged_at is not None
+                                 else None),
         }
         beside_at = {s[0]: s[2] for s in beside_samples}
         write_trajectory(self.traj, [(t,) + tuple(truth) + _or_none(est) + _or_none(beside_at.get(t))

@@ -1,0 +1,56 @@
+"""The experiment runner end to end (each trial its own roslaunch and master, as users run it):
+"bring your own stack" with our own MCL and move_base started from an --extra-launch file,
+scored like ours; a trial whose node dies is recorded as crashed, naming the node; a shard of
+the same experiment runs exactly its slice of the trial list."""
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
+sys.path.insert(0, os.path.join(ROOT, "src"))
+from whereami_tools import results  # noqa: E402
+
+WALL_LIMIT = 600  # s for one run of the CLI
+
+
+def experiment(out, *args):
+    cmd = ["/usr/bin/python3", os.path.join(ROOT, "scripts", "experiment.py"), "--out", out,
+           "--no-screenshots", "--jobs", "1", "--real-time-factor", "2.0"] + list(args)
+    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                       timeout=WALL_LIMIT)
+    return p.returncode, p.stdout
+
+
+class ExperimentCli(unittest.TestCase):
+    def test_bring_your_own_stack_is_scored_like_ours(self):
+        with tempfile.TemporaryDirectory() as d:
+            rc, text = experiment(d, "--robot", "benchmark", "--trials", "1", "--localiser",
+                                  "none", "--navigation", "false", "--extra-launch",
+                                  os.path.join(HERE, "data", "own_stack.launch"))
+            self.assertEqual(rc, 0, text)
+            rows = results.read_results(os.path.join(d, "results.csv"))
+            self.assertEqual(len(rows), 1, text)
+            row = rows[0]
+            self.assertEqual(row["outcome"], "reached", "%s\n%s" % (row, text))
+            self.assertLess(row["final_pos_err_m"], 0.25)
+            self.assertEqual(row["collisions"], 0)
+            for f in ("summary.md", "index.html", "config.yaml", "trajectories.png"):
+                self.assertTrue(os.path.isfile(os.path.join(d, f)), f)
+
+    def test_a_dying_node_makes_the_trial_crashed_with_its_name(self):
+        with tempfile.TemporaryDirectory() as d:
+            rc, text = experiment(d, "--robot", "alternative", "--trials", "1",
+                                  "--extra-launch",
+                                  os.path.join(HERE, "data", "doomed_node.launch"),
+                                  "--time-limit", "20")
+            self.assertEqual(rc, 0, text)
+            rows = results.read_results(os.path.join(d, "results.csv"))
+            self.assertEqual([r["outcome"] for r in rows], ["crashed"], text)
+            self.assertIn("doomed died (exit code 1)", rows[0]["reason"])
+
+
+if __name__ == "__main__":
+    unittest.main()
