@@ -19,7 +19,7 @@ recovery_rotation_speed: 1.0     # [rad/s] the rotate recovery's turn rate
 progress_reset_distance: 1.0     # [m] the remaining route must shrink by this to re-arm the recoveries
 max_bumps: 5                     # contacts per goal before the goal is aborted
 bump_debounce: 1.0               # [s] contacts closer together than this are one bump (a robot braking against what it hit)
-localisation_timeout: 2.0        # [s] without a robot pose (tf) or laser before the goal is aborted
+localisation_timeout: 5.0        # [s] without a robot pose (tf) or laser before the goal is aborted (stopped at once)
 xy_goal_tolerance: 0.05          # [m] arrival: position within this (both controllers)
 yaw_goal_tolerance: 0.05         # [rad] arrival: heading within this
 latch_xy_goal_tolerance: true    # once the position is reached, only turn on the spot

@@ -51,7 +51,7 @@ struct SupervisorParams {
   double progress_reset_distance = 1.0;  ///< m of plan shortened that re-arms the recoveries
   int max_bumps = 5;                     ///< contacts per goal before aborting
   double bump_debounce = 1.0;            ///< s, contacts closer together are one bump
-  double localisation_timeout = 2.0;     ///< s without a robot pose before aborting
+  double localisation_timeout = 5.0;     ///< s without a robot pose (stopped at once) before aborting
   double default_tolerance = 0.2;        ///< m, the planner's: a goal in an obstacle may move
   GoalTolerance tolerance;
   VelocityLimits limits;
