@@ -46,7 +46,7 @@ laser_lambda_short: 0.1       # [1/m] exponential rate of short readings (beam m
 laser_likelihood_max_dist: 2.0  # [m] cap of the distance field (likelihood-field models)
 laser_independent_beams: 10.0 # likelihood_field_prob: the scan weighs as this many independent beams (<= 0: all, amcl)
 do_beamskip: true             # likelihood_field_prob: leave out beams most particles cannot explain (when converged)
-beam_skip_distance: 0.5       # [m] a beam ending this close to an obstacle agrees with the particle
+beam_skip_distance: 0.25      # [m] a beam ending this close to an obstacle agrees with the particle (amcl: 0.5; 0.25 = laser_sigma_hit + a cell skips a post 0.3 m off a wall, docs/mcl.md)
 beam_skip_threshold: 0.3      # share of the particles' weight a beam must agree with to be kept
 beam_skip_error_threshold: 0.9  # if this fraction of beams would be skipped, keep them all
 

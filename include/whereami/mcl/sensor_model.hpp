@@ -50,7 +50,7 @@ struct LaserModelParams {
   /// (premature convergence in global localisation). <= 0: no scaling (amcl's product).
   double independent_beams = 10.0;
   bool do_beamskip = true;                 ///< likelihood_field_prob only
-  double beam_skip_distance = 0.5;         ///< m
+  double beam_skip_distance = 0.25;        ///< m
   double beam_skip_threshold = 0.3;        ///< weight fraction of particles agreeing with a beam
   double beam_skip_error_threshold = 0.9;  ///< fraction of skipped beams that disables skipping
 };
