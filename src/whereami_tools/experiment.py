@@ -29,7 +29,10 @@ LOCALISERS = ("mcl", "ekf", "none")
 # The paper's scenario in the arena: the same start and goal for both robots, the route from
 # the north-east bay round the centre wall, past the low bench (which only the benchmark's
 # laser sees) and behind the west wall to the paper's goal: ~15 m, the paper's minute.
-PAPER_ROUTES = {"arena": ((4.5, 3.3, math.pi), (-5.0, -3.5, -math.pi / 2))}
+# In the office: from its spawn at the west end of the main corridor, 13 m east along it and
+# through the open-plan room's double door to a free spot beside its desks.
+PAPER_ROUTES = {"arena": ((4.5, 3.3, math.pi), (-5.0, -3.5, -math.pi / 2)),
+                "office": ((3.0, 10.75, 0.0), (16.5, 13.3, 0.0))}
 CLEARANCE = 0.35      # m a start or goal must keep from any obstacle (both robots fit)
 RANDOM_MIN_DISTANCE = 3.0  # m between a random start and goal
 # Keys of config.yaml that make two runs the same experiment (merge refuses others).
@@ -93,7 +96,6 @@ def plan_trials(cfg, grid):
     """Every trial of the configuration, in order: (trial, robot, seed, start, goal, kidnap).
     Trial i has the same seed, start and goal for every robot."""
     rng = random.Random(cfg["seed"])
-    world_name = os.path.splitext(os.path.basename(cfg["world"]))[0]
     trials = []
     for i in range(cfg["trials"]):
         seed = cfg["seed"] * 1000 + i + 1
@@ -162,7 +164,7 @@ class Runner:
         env = dict(os.environ, ROS_MASTER_URI="http://127.0.0.1:%d" % port, ROS_IP="127.0.0.1",
                    ROS_HOME=work)
         env.pop("ROS_HOSTNAME", None)
-        cmd = ["roslaunch", "-p", str(port), "--disable-title", "whereami", "trial.launch"] + \
+        cmd = ["roslaunch", "-p", str(port), "--disable-title", self.cfg["trial_launch"]] + \
             self.launch_args(t, row_path, os.path.join(work, "trajectory.csv") if screenshots
                              else os.path.join(self.out, traj_rel))
         if screenshots:
@@ -342,7 +344,10 @@ def build_config(a):
            "extra_launch": os.path.abspath(a.extra_launch) if a.extra_launch else "",
            "time_limit": a.time_limit, "jobs": a.jobs,
            "start": list(start) if start else None, "goal": list(goal) if goal else None,
-           "shard": a.shard or "1/1"}
+           "shard": a.shard or "1/1",
+           # by path: with a source and an install tree both on ROS_PACKAGE_PATH, roslaunch
+           # refuses a file name it finds twice
+           "trial_launch": os.path.join(package_dir(), "launch", "trial.launch")}
     return cfg, grid
 
 

@@ -269,6 +269,8 @@ def _arm_summary_cells(label, localiser, rows, localised_count=None):
             _fmt_rate(len(reached), len(rows)),
             _fmt_spread(_values(reached, "localise_time_s"), 3),
             _fmt_spread(_values(reached, "goal_time_s"), 1),
+            _fmt_spread(_values(reached, "goal_pos_err_m"), 3),
+            _fmt_spread(_values(reached, "goal_yaw_err_rad"), 3),
             _fmt_spread(_values(rows, "final_pos_err_m"), 3),
             _fmt_spread(_values(rows, "final_yaw_err_rad"), 3),
             _fmt_spread(_values(rows, "rmse_pos_m"), 3),
@@ -278,7 +280,8 @@ def _arm_summary_cells(label, localiser, rows, localised_count=None):
 
 def _section_per_arm(arms):
     header = ["Robot", "Localiser", "Trials", "Localised", "Reached", "Success (95 % CI)",
-              "Localisation (s)", "Goal (s)", "Final pos. error (m)", "Final yaw error (rad)",
+              "Localisation (s)", "Goal (s)", "Stopped off goal (m)", "(rad)",
+              "Final pos. error (m)", "Final yaw error (rad)",
               "RMSE pos. (m)", "Collisions", "Recoveries"]
     paper = {arm.robot: arm for arm in _arms(paper_rows(), {"robots": list(PAPER_TABLE4)})}
     body, paper_shown = [], set()
@@ -297,7 +300,9 @@ def _section_per_arm(arms):
     lines = ["## Per robot and localiser, beside the paper", ""]
     lines += _table(header, body)
     lines += ["", "Cells: mean %s sd (median). Times are over the trials that reached the goal, "
-              "as the paper's averages are; errors over every trial that has them. The paper's "
+              "as the paper's averages are; \"stopped off goal\" is where the robot came "
+              "to rest by ground truth, over the same trials; the localiser's errors over every "
+              "trial that has them. The paper's "
               "\"Localised\" is from its text (\"able to localise in all five trials\"); it "
               "reports no errors, collisions or recoveries." % PLUS_MINUS, ""]
     return lines

@@ -20,7 +20,7 @@ COLUMNS = (
     "path_length_m", "collisions", "recoveries", "wall_time_s", "reason", "world", "planner",
     "controller", "real_time_factor", "start_x", "start_y", "start_yaw", "goal_x", "goal_y",
     "goal_yaw", "beside", "beside_final_pos_err_m", "beside_rmse_pos_m", "beside_max_pos_err_m",
-    "trajectory", "converged_time_s",
+    "trajectory", "converged_time_s", "goal_pos_err_m", "goal_yaw_err_rad",
 )
 CONTRACT_COLUMNS = COLUMNS[:16]
 OUTCOMES = ("reached", "stuck", "collision", "timeout", "aborted", "crashed")

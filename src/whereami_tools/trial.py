@@ -314,7 +314,12 @@ class Trial:
         final_xy, final_yaw = metrics.final_errors(samples)
         b_rmse, b_max = metrics.error_stats(beside_samples)
         b_final, _ = metrics.final_errors(beside_samples)
+        end_truth = samples[-1][1] if samples else None
         row = {
+            "goal_pos_err_m": (math.hypot(end_truth[0] - self.goal[0],
+                                          end_truth[1] - self.goal[1]) if end_truth else None),
+            "goal_yaw_err_rad": (abs(metrics.angle_diff(end_truth[2], self.goal[2]))
+                                 if end_truth else None),
             "outcome": outcome, "reason": reason or "",
             "localise_time_s": metrics.localise_time(samples, t0=t0),
             "goal_time_s": goal_time,

@@ -1,4 +1,5 @@
 """The experiment runner end to end (each trial its own roslaunch and master, as users run it):
+the paper's route in the arena and the office, 10 of 10 for each robot (navigation's bar);
 "bring your own stack" with our own MCL and move_base started from an --extra-launch file,
 scored like ours; a trial whose node dies is recorded as crashed, naming the node; a shard of
 the same experiment runs exactly its slice of the trial list."""
@@ -18,10 +19,49 @@ WALL_LIMIT = 600  # s for one run of the CLI
 
 def experiment(out, *args):
     cmd = ["/usr/bin/python3", os.path.join(ROOT, "scripts", "experiment.py"), "--out", out,
-           "--no-screenshots", "--jobs", "1", "--real-time-factor", "2.0"] + list(args)
+           "--no-screenshots", "--real-time-factor", "2.0"] + list(args)
+    if "--jobs" not in args:
+        cmd += ["--jobs", "1"]
     p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                        timeout=WALL_LIMIT)
     return p.returncode, p.stdout
+
+
+# The navigation's acceptance bar (issue 10; docs/nav.md): the paper's route in each world,
+# both robots, MCL from the paper's start, 10 of 10 reached within the time bound, no touch,
+# and the robot stopped within 0.05 m and 0.05 rad of the goal by ground truth.
+GOAL_TIME = {"arena": 60.0, "office": 60.0}   # s of sim time (measured: docs/nav.md)
+STOP_XY, STOP_YAW = 0.05, 0.05
+
+
+def describe(rows):
+    return "\n".join("trial %(trial)s %(robot)s: %(outcome)s %(reason)s goal %(goal_time_s)s s, "
+                     "stopped %(goal_pos_err_m)s m / %(goal_yaw_err_rad)s rad off, "
+                     "%(collisions)s touch(es)" % r for r in rows)
+
+
+class PaperRoute(unittest.TestCase):
+    def ten_of_ten(self, world):
+        with tempfile.TemporaryDirectory() as d:
+            rc, text = experiment(d, "--robot", "both", "--trials", "10", "--jobs", "2",
+                                  "--world", os.path.join(ROOT, "worlds", world + ".yaml"))
+            self.assertEqual(rc, 0, text)
+            rows = results.read_results(os.path.join(d, "results.csv"))
+            report = describe(rows)
+            print(report)
+            self.assertEqual(len(rows), 20, text)
+            for r in rows:
+                self.assertEqual(r["outcome"], "reached", report)
+                self.assertEqual(r["collisions"], 0, report)
+                self.assertLessEqual(r["goal_time_s"], GOAL_TIME[world], report)
+                self.assertLessEqual(r["goal_pos_err_m"], STOP_XY, report)
+                self.assertLessEqual(r["goal_yaw_err_rad"], STOP_YAW, report)
+
+    def test_arena_10_of_10_each_robot(self):
+        self.ten_of_ten("arena")
+
+    def test_office_10_of_10_each_robot(self):
+        self.ten_of_ten("office")
 
 
 class ExperimentCli(unittest.TestCase):

@@ -65,12 +65,21 @@ class TrialList(unittest.TestCase):
         self.assertTrue(all(parts))
 
     def test_a_world_without_a_route_uses_its_spawn_and_the_farthest_reachable_cell(self):
-        cfg, grid = config(["--world", OFFICE, "--trials", "1"])
+        with tempfile.TemporaryDirectory() as d:
+            world = os.path.join(d, "elsewhere.yaml")
+            with open(world, "w") as f:
+                f.write("map: %s\nspawn: [3.0, 10.75, 0.0]\n"
+                        % os.path.join(ROOT, "maps", "office.yaml"))
+            cfg, grid = config(["--world", world, "--trials", "1"])
         self.assertEqual(tuple(cfg["start"]), tuple(grid.spawn))
         goal = cfg["goal"]
         self.assertTrue(grid.reachable(cfg["start"][0], cfg["start"][1],
                                        experiment.CLEARANCE)[grid.cell_of(goal[0], goal[1])])
         self.assertGreater(math.hypot(goal[0] - cfg["start"][0], goal[1] - cfg["start"][1]), 8)
+
+    def test_the_office_has_a_route_of_its_own(self):
+        cfg, grid = config(["--world", OFFICE, "--trials", "1"])
+        self.assertEqual(tuple(cfg["goal"]), experiment.PAPER_ROUTES["office"][1])
 
 
 class BadInput(unittest.TestCase):

@@ -80,8 +80,9 @@ class ResultsCsv(unittest.TestCase):
             "trial", "robot", "localiser", "scenario", "seed", "outcome", "localise_time_s",
             "goal_time_s", "final_pos_err_m", "final_yaw_err_rad", "rmse_pos_m", "max_pos_err_m",
             "path_length_m", "collisions", "recoveries", "wall_time_s"))
-        self.assertEqual(results.COLUMNS[-1], "trajectory")
-        self.assertEqual(len(results.COLUMNS), 32)
+        self.assertEqual(len(set(results.COLUMNS)), len(results.COLUMNS), "a column twice")
+        for extra in ("reason", "beside", "trajectory", "goal_pos_err_m"):
+            self.assertIn(extra, results.COLUMNS[16:])
 
     def test_round_trip_with_missing_values(self):
         rows = [make_row(collisions=2, recoveries=0, final_pos_err_m=0.123456, reason=None),
