@@ -10,13 +10,12 @@ the service and the topic disagree.
 """
 import argparse
 import math
-import struct
 import sys
-import zlib
 
 import rospy
 from nav_msgs.msg import OccupancyGrid
 from nav_msgs.srv import GetMap
+from whereami_tools.png import write_png
 
 FREE, OCCUPIED, UNKNOWN = (255, 255, 255), (30, 30, 35), (190, 190, 200)
 GRID_LINE, X_AXIS, Y_AXIS = (215, 225, 240), (220, 40, 40), (40, 170, 40)
@@ -31,18 +30,6 @@ def cell_colour(v):
         return OCCUPIED
     shade = int(255 - 2.25 * v)  # scale-mode probabilities as shades of grey
     return (shade, shade, shade)
-
-
-def write_png(path, width, height, rows):
-    def chunk(tag, data):
-        return (struct.pack(">I", len(data)) + tag + data +
-                struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF))
-    raw = b"".join(b"\x00" + bytes(r) for r in rows)
-    with open(path, "wb") as f:
-        f.write(b"\x89PNG\r\n\x1a\n")
-        f.write(chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)))
-        f.write(chunk(b"IDAT", zlib.compress(raw, 6)))
-        f.write(chunk(b"IEND", b""))
 
 
 def render(msg, max_side=1200):
@@ -116,7 +103,7 @@ def main():
         return 1
 
     W, H, rows = render(msg)
-    write_png(args.out, W, H, rows)
+    write_png(args.out, W, H, b"".join(bytes(r) for r in rows))
     n = float(len(msg.data)) or 1.0
     info = msg.info
     print("map_snapshot: %d x %d cells at %.3f m (%.1f x %.1f m), origin (%.2f, %.2f), "

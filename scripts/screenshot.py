@@ -8,7 +8,7 @@ config, waits until rviz has drawn it, captures the screen to a PNG, and stops r
 
 Talks to the ROS master of ROS_MASTER_URI, which must already serve the stack (for example
 `roslaunch whereami benchmark.launch localiser:=truth`). Needs only Debian's rviz, xvfb and
-Mesa: the screen is read with libX11 through ctypes and the PNG is written with zlib.
+Mesa: the screen is read with libX11 through ctypes and the PNG is written with zlib (whereami_tools.png).
 Prints `screenshot: wrote FILE.png (WxH)` and exits 0; on any failure prints what is missing
 and exits 1. rviz and Xvfb are always stopped, also on error, timeout or a signal.
 """
@@ -20,13 +20,13 @@ import os
 import select
 import shutil
 import signal
-import struct
 import subprocess
 import sys
 import tempfile
 import threading
 import time
-import zlib
+
+from whereami_tools.png import write_png
 
 RVIZ_NODE = "whereami_screenshot_rviz"
 # The data the default config draws: (topic, type name for messages). tf is waited on too.
@@ -53,22 +53,6 @@ def say(msg):
 
 # ----------------------------------------------------------------------------------------
 # PNG
-
-
-def write_png(path, width, height, rgb):
-    """rgb: width*height*3 bytes, rows top to bottom."""
-    def chunk(tag, data):
-        return (struct.pack(">I", len(data)) + tag + data +
-                struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF))
-    stride = 3 * width
-    raw = b"".join(b"\x00" + rgb[y * stride:(y + 1) * stride] for y in range(height))
-    tmp = path + ".tmp"
-    with open(tmp, "wb") as f:
-        f.write(b"\x89PNG\r\n\x1a\n")
-        f.write(chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)))
-        f.write(chunk(b"IDAT", zlib.compress(bytes(raw), 6)))
-        f.write(chunk(b"IEND", b""))
-    os.replace(tmp, path)
 
 
 # ----------------------------------------------------------------------------------------
@@ -565,8 +549,7 @@ def serve_series(args, display, check):
             time.sleep(REQUEST_DELAY)
             rgb = display.capture(args.width, args.height)
             png = os.path.join(args.series, req[:-len(".request")] + ".png")
-            write_png(png + ".tmp", args.width, args.height, rgb)
-            os.replace(png + ".tmp", png)
+            write_png(png, args.width, args.height, rgb)
             os.remove(os.path.join(args.series, req))
             say("wrote %s" % png)
         time.sleep(0.05)

@@ -7,29 +7,10 @@ import time
 
 import rospy
 from geometry_msgs.msg import Twist
+# Poses: the project's one definition, re-exported for the tests.
+from whereami_tools.metrics import angle_diff, pose_of, relative, yaw_of  # noqa: F401
 
 WALL_TIMEOUT = 60.0  # s of wall time for any one condition
-
-
-def yaw_of(q):
-    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
-
-
-def pose_of(msg):
-    """(x, y, yaw) of an Odometry or PoseWithCovarianceStamped message."""
-    p = msg.pose.pose
-    return (p.position.x, p.position.y, yaw_of(p.orientation))
-
-
-def angle_diff(a, b):
-    return math.atan2(math.sin(a - b), math.cos(a - b))
-
-
-def relative(a, b):
-    """b expressed in a's frame (a^-1 * b) for planar poses (x, y, yaw)."""
-    dx, dy = b[0] - a[0], b[1] - a[1]
-    c, s = math.cos(a[2]), math.sin(a[2])
-    return (c * dx + s * dy, -s * dx + c * dy, angle_diff(b[2], a[2]))
 
 
 class Recorder:
