@@ -28,10 +28,7 @@ from sim_helpers import WALL_TIMEOUT, Recorder, angle_diff, pose_of, wait_sim_ti
 GOAL_TIME = 60.0      # s of sim time for a goal across the arena (amcl + move_base: 20-31 s)
 REFUSE_TIME = 2.0     # s of sim time to refuse a bad goal
 TRUTH_XY = 0.05       # m, where the robot stops by ground truth (the default goal tolerance)
-# rad by ground truth. The robot stops within yaw_goal_tolerance 0.05 of the goal by the MCL,
-# whose heading is itself up to ~0.08 rad off at rest (measured, docs/nav.md "Known gaps"):
-# the bound the localiser allows today, not the 0.05 the issue asks for.
-TRUTH_YAW = 0.10
+TRUTH_YAW = 0.05      # rad by ground truth (the default yaw_goal_tolerance)
 STATE_NAMES = {v: k for k, v in GoalStatus.__dict__.items() if isinstance(v, int)}
 
 
