@@ -13,6 +13,7 @@
   <arg name="y" default=""/>
   <arg name="yaw" default=""/>
   <arg name="ekf_beside" default="false"/>
+  <arg name="mcl_beside" default="false"/>
   <include file="$(find whereami)/launch/robot.launch.xml">
     <arg name="robot" value="benchmark"/>
     <arg name="world" value="$(arg world)"/>
@@ -28,5 +29,6 @@
     <arg name="y" value="$(arg y)"/>
     <arg name="yaw" value="$(arg yaw)"/>
     <arg name="ekf_beside" value="$(arg ekf_beside)"/>
+    <arg name="mcl_beside" value="$(arg mcl_beside)"/>
   </include>
 </launch>
