@@ -176,6 +176,7 @@ catkin_install_python(PROGRAMS
   scripts/screenshot.py
   scripts/trial_node.py
   scripts/experiment.py
+  scripts/replay.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # ---------------------------------------------------------------------------
@@ -270,4 +271,6 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_nosetests(test/unit/python)  # whereami_tools, no ROS
   # The experiment CLI end to end (its own roslaunch per trial): bring-your-own, crashed.
   catkin_add_nosetests(test/ros/test_experiment_cli.py)
+  # replay end to end on the real robot's bag (../shared/data/real; skipped without it).
+  catkin_add_nosetests(test/ros/test_replay_cli.py)
 endif()

@@ -52,6 +52,8 @@
   <exec_depend>roslaunch</exec_depend>
   <exec_depend>rosgraph</exec_depend>
   <exec_depend>roslib</exec_depend>
+  <exec_depend>rosbag</exec_depend>
+  <exec_depend>rosmaster</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

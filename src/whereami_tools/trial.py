@@ -172,6 +172,20 @@ class Trial:
         elif self.scenario == "global":
             rospy.wait_for_service("global_localization", timeout=60.0)
             rospy.ServiceProxy("global_localization", Empty)()
+            # amcl's way to make the spread show at once (else the pose before it, right,
+            # stays on tf until the robot has moved update_min_d, and scores as localised)
+            try:
+                rospy.wait_for_service("request_nomotion_update", timeout=5.0)
+                rospy.ServiceProxy("request_nomotion_update", Empty)()
+            except rospy.ROSException:
+                rospy.logwarn("trial: no request_nomotion_update service; the localiser's "
+                              "first pose after global_localization may lag")
+            try:
+                self.wait(lambda: not metrics.within(truth, self.estimate_at(rospy.Time(0)),
+                                                     0.05, 0.05),
+                          "the estimate to change after global_localization", 10.0)
+            except RuntimeError as e:  # it may have found the start at once
+                rospy.logwarn("trial: %s", e)
 
     # -- rviz screenshots (screenshot.py --series), for the report -------------------------
     def start_screenshots(self):

@@ -4,6 +4,7 @@ the paper's route in the arena and the office, 10 of 10 for each robot (navigati
 scored like ours; a trial whose node dies is recorded as crashed, naming the node; a shard of
 the same experiment runs exactly its slice of the trial list."""
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -34,15 +35,31 @@ GOAL_TIME = {"arena": 60.0, "office": 60.0}   # s of sim time (measured: docs/na
 STOP_XY, STOP_YAW = 0.05, 0.05
 
 
+class kept_dir:
+    """A scratch output directory, removed when the test passes and kept (its path printed)
+    when it fails, so a failed trial's logs and trajectories can be read."""
+
+    def __enter__(self):
+        self.path = tempfile.mkdtemp(prefix="whereami_experiment_test_")
+        return self.path
+
+    def __exit__(self, kind, value, tb):
+        if kind is None:
+            shutil.rmtree(self.path, ignore_errors=True)
+        else:
+            print("test_experiment_cli: output kept in %s" % self.path)
+        return False
+
+
 def describe(rows):
     return "\n".join("trial %(trial)s %(robot)s: %(outcome)s %(reason)s goal %(goal_time_s)s s, "
                      "stopped %(goal_pos_err_m)s m / %(goal_yaw_err_rad)s rad off, "
-                     "%(collisions)s touch(es)" % r for r in rows)
+                     "%(collisions)s touch(es), localiser max error %(max_pos_err_m)s m" % r for r in rows)
 
 
 class PaperRoute(unittest.TestCase):
     def ten_of_ten(self, world):
-        with tempfile.TemporaryDirectory() as d:
+        with kept_dir() as d:
             rc, text = experiment(d, "--robot", "both", "--trials", "10", "--jobs", "2",
                                   "--world", os.path.join(ROOT, "worlds", world + ".yaml"))
             self.assertEqual(rc, 0, text)
@@ -66,7 +83,7 @@ class PaperRoute(unittest.TestCase):
 
 class ExperimentCli(unittest.TestCase):
     def test_bring_your_own_stack_is_scored_like_ours(self):
-        with tempfile.TemporaryDirectory() as d:
+        with kept_dir() as d:
             rc, text = experiment(d, "--robot", "benchmark", "--trials", "1", "--localiser",
                                   "none", "--navigation", "false", "--extra-launch",
                                   os.path.join(HERE, "data", "own_stack.launch"))
@@ -81,7 +98,7 @@ class ExperimentCli(unittest.TestCase):
                 self.assertTrue(os.path.isfile(os.path.join(d, f)), f)
 
     def test_a_dying_node_makes_the_trial_crashed_with_its_name(self):
-        with tempfile.TemporaryDirectory() as d:
+        with kept_dir() as d:
             rc, text = experiment(d, "--robot", "alternative", "--trials", "1",
                                   "--extra-launch",
                                   os.path.join(HERE, "data", "doomed_node.launch"),
