@@ -25,6 +25,7 @@
   <arg name="kidnap_to" default="[]"/>
   <arg name="extra_launch" default=""/>    <!-- the user's own nodes, started beside -->
   <arg name="screenshots" default=""/>     <!-- a directory: rviz pictures at start, mid, goal -->
+  <arg name="bag" default=""/>             <!-- a rosbag of the trial (all but the camera) -->
 
   <include file="$(find whereami)/launch/robot.launch.xml">
     <arg name="robot" value="$(arg robot)"/>
@@ -42,6 +43,8 @@
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
   </include>
   <include if="$(eval extra_launch != '')" file="$(arg extra_launch)"/>
+  <node if="$(eval bag != '')" pkg="rosbag" type="record" name="record"
+        args="-a -x '/camera/.*' -O $(arg bag) --lz4"/>
 
   <node pkg="whereami" type="trial_node.py" name="trial" required="true" output="screen">
     <param name="scenario" value="$(arg scenario)"/>

@@ -120,12 +120,28 @@ def shard_of(trials, shard):
     return [t for t in trials if (t["trial"] - 1) % n == i - 1]
 
 
+_PORTS = random.Random()  # not the trials' seed: ports only need to differ between runs
+
+
 def free_port():
-    s = socket.socket()
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
+    """A free TCP port for a trial's master, below the kernel's ephemeral range (from 32768):
+    a port the kernel handed out (bind to 0) can be handed again, to another trial's node,
+    before roslaunch binds it, and roslaunch then takes that node for its master."""
+    for _ in range(200):
+        port = _PORTS.randrange(20000, 32000)
+        s = socket.socket()
+        try:
+            s.bind(("127.0.0.1", port))
+            return port
+        except OSError:
+            continue
+        finally:
+            s.close()
+    raise RuntimeError("no free port for a ROS master in 20000-32000")
+
+
+# roslaunch found something other than a master on the port it was given
+MASTER_CLASH = ("unknown method name", "is not a ROS master")
 
 
 DIED = re.compile(r"\[([A-Za-z0-9_/]+)-\d+\] process has died \[pid \d+, exit code (-?\d+)")
@@ -138,7 +154,7 @@ class Runner:
         self.lock = threading.Lock()
         self.stopping = False
 
-    def launch_args(self, t, row_path, traj_path):
+    def launch_args(self, t, row_path, traj_path, record=True):
         c = self.cfg
         kid = t["kidnap"]
         args = ["robot:=%s" % t["robot"], "world:=%s" % c["world"],
@@ -151,10 +167,21 @@ class Runner:
                 "real_time_factor:=%r" % c["real_time_factor"],
                 "time_limit:=%r" % c["time_limit"], "extra_launch:=%s" % c["extra_launch"]]
         if kid:
-            args += ["kidnap_after:=%r" % kid["after_m"], "kidnap_to:=[%r, %r, %r]" % tuple(kid["to"])]
+            args += ["kidnap_after:=%r" % kid["after_m"],
+                     "kidnap_to:=[%r, %r, %r]" % tuple(kid["to"])]
+        if record and c.get("bag"):
+            os.makedirs(os.path.join(self.out, "bags"), exist_ok=True)
+            args.append("bag:=%s" % os.path.join(self.out, "bags", "trial_%04d.bag" % t["trial"]))
         return args
 
     def run_one(self, t, screenshots=""):
+        for _ in range(3):
+            row = self._run_once(t, screenshots)
+            if row is None or not row.pop("_retry", False):
+                return row
+        return row
+
+    def _run_once(self, t, screenshots=""):
         name = ("showcase_%s" % t["robot"]) if screenshots else "trial_%04d" % t["trial"]
         work = tempfile.mkdtemp(prefix=name + "_", dir=os.path.join(self.out, ".work"))
         row_path = os.path.join(work, "row.json")
@@ -166,7 +193,7 @@ class Runner:
         env.pop("ROS_HOSTNAME", None)
         cmd = ["roslaunch", "-p", str(port), "--disable-title", self.cfg["trial_launch"]] + \
             self.launch_args(t, row_path, os.path.join(work, "trajectory.csv") if screenshots
-                             else os.path.join(self.out, traj_rel))
+                             else os.path.join(self.out, traj_rel), record=not screenshots)
         if screenshots:
             cmd.append("screenshots:=%s" % screenshots)
         wall_limit = self.cfg["time_limit"] / max(self.cfg["real_time_factor"], 0.5) * 2 + 180
@@ -201,6 +228,10 @@ class Runner:
             row = dict(row, outcome="crashed",
                        reason="%s died (exit code %d)" % died[0] +
                        ("; the trial said: %s" % row["reason"] if row.get("reason") else ""))
+        elif not row and rc not in (None, 0) and any(m in log_text for m in MASTER_CLASH):
+            row = {"_retry": True, "outcome": "crashed",
+                   "reason": "roslaunch could not start a master on port %d (tried 3 ports)"
+                   % port}
         elif not row:
             tail = " | ".join(l for l in log_text.strip().splitlines()[-3:])
             row = {"outcome": "crashed",
@@ -218,6 +249,8 @@ class Runner:
                     start_x=t["start"][0], start_y=t["start"][1], start_yaw=t["start"][2],
                     goal_x=t["goal"][0], goal_y=t["goal"][1], goal_yaw=t["goal"][2])
         full.update({k: v for k, v in row.items() if k in full})
+        if row.get("_retry"):
+            full["_retry"] = True
         full["wall_time_s"] = time.time() - wall0
         full["trajectory"] = traj_rel if os.path.isfile(os.path.join(self.out, traj_rel)) \
             else None
@@ -344,7 +377,7 @@ def build_config(a):
            "extra_launch": os.path.abspath(a.extra_launch) if a.extra_launch else "",
            "time_limit": a.time_limit, "jobs": a.jobs,
            "start": list(start) if start else None, "goal": list(goal) if goal else None,
-           "shard": a.shard or "1/1",
+           "shard": a.shard or "1/1", "bag": a.bag,
            # by path: with a source and an install tree both on ROS_PACKAGE_PATH, roslaunch
            # refuses a file name it finds twice
            "trial_launch": os.path.join(package_dir(), "launch", "trial.launch")}
@@ -490,6 +523,8 @@ def parser():
     ap.add_argument("--time-limit", type=float, default=300.0, help="s of sim time per goal")
     ap.add_argument("--shard", default=None, metavar="i/n")
     ap.add_argument("--no-screenshots", dest="screenshots", action="store_false")
+    ap.add_argument("--bag", action="store_true",
+                    help="record one rosbag per trial (every topic but the camera's) in DIR/bags")
     return ap
 
 

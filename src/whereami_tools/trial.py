@@ -277,6 +277,12 @@ class Trial:
                     outcome = "stuck"
                     reason = ("no progress: moved less than %.2f m in %.0f s at (%.2f, %.2f)"
                               % (self.stuck_distance, self.stuck_window, truth[0], truth[1]))
+                    with self.lock:
+                        nav = self.nav
+                    if nav is not None:
+                        reason += "; move_base was %s%s, %d recoveries" % (
+                            nav.state, " (%s)" % nav.recovery if nav.recovery else "",
+                            nav.recoveries)
                     break
                 if (self.kidnap_to and not kidnapped and self.kidnap_after > 0 and
                         metrics.path_length([s[1] for s in samples]) >= self.kidnap_after):
