@@ -1,7 +1,9 @@
-<!-- Bring your own stack: ROS amcl + move_base with the paper's Table 3 values, started by
-     `scripts/whereami experiment --localiser none --navigation false --extra-launch
-     launch/examples/amcl_move_base.launch` beside each trial's world and map server, and
-     scored exactly as ours are (docs/experiment.md).
+<!-- Bring your own stack: ROS amcl + move_base with the paper's Table 3 values, started beside
+     each trial's world and map server by
+
+       scripts/whereami experiment (localiser none, navigation false, extra-launch this file)
+
+     and scored exactly as ours are; the exact command line is in docs/experiment.md.
 
      Debian 12 packages neither amcl nor move_base, so this file needs a ROS install that has
      them (ros-noetic-amcl, ros-noetic-move-base, ros-noetic-dwa-local-planner and
@@ -30,7 +32,7 @@
           - {name: static_layer, type: "costmap_2d::StaticLayer"}
           - {name: obstacle_layer, type: "costmap_2d::ObstacleLayer"}
           - {name: inflation_layer, type: "costmap_2d::InflationLayer"}
-        obstacle_layer: &obstacles
+        obstacle_layer:
           observation_sources: scan
           scan: {sensor_frame: laser_link, data_type: LaserScan, topic: scan, marking: true,
                  clearing: true, obstacle_range: 8.0, raytrace_range: 10.0}   # Table 3
@@ -48,7 +50,10 @@
         plugins:
           - {name: obstacle_layer, type: "costmap_2d::ObstacleLayer"}
           - {name: inflation_layer, type: "costmap_2d::InflationLayer"}
-        obstacle_layer: *obstacles
+        obstacle_layer:
+          observation_sources: scan
+          scan: {sensor_frame: laser_link, data_type: LaserScan, topic: scan, marking: true,
+                 clearing: true, obstacle_range: 8.0, raytrace_range: 10.0}   # Table 3
         inflation_layer: {inflation_radius: 0.3}
     </rosparam>
     <param name="global_costmap/robot_radius" value="0.26"/>

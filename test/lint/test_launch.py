@@ -77,3 +77,21 @@ class LaunchLint(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class EveryLaunchFileParses(unittest.TestCase):
+    """roslaunch reads XML: a '--' inside a comment (an option named in prose) is invalid and
+    only shows when the file is launched."""
+
+    def test_every_launch_file_is_well_formed_xml(self):
+        import glob
+        import xml.dom.minidom
+        files = [f for pattern in ("launch/*.launch", "launch/*.launch.xml", "launch/*/*.launch",
+                                   "test/ros/*.test", "test/ros/data/*.launch")
+                 for f in glob.glob(os.path.join(ROOT, pattern))]
+        self.assertGreater(len(files), 10)
+        for f in files:
+            try:
+                xml.dom.minidom.parse(f)
+            except Exception as e:  # expat's ExpatError names line and column
+                self.fail("%s: %s" % (os.path.relpath(f, ROOT), e))
