@@ -929,19 +929,6 @@ def _run_stack(plan, procs, port):
 
 # ------------------------------------------------------------------ outputs
 
-def _atomic_text(path, text):
-    from whereami_tools.report import _temporary_beside
-    handle, tmp = _temporary_beside(path)
-    try:
-        with os.fdopen(handle, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def _fmt(value, decimals=3, unit=""):
     return "\u2014" if value is None else "%.*f%s" % (decimals, value, unit)
 
@@ -1261,7 +1248,8 @@ def run(a):
     os.makedirs(out, exist_ok=True)
     plot(os.path.join(out, "trajectory.png"), plan, plan["reference"], estimates, plan["map"])
     write_csv(os.path.join(out, "replay.csv"), rows)
-    _atomic_text(os.path.join(out, "replay.md"), markdown(plan, rows, play_wall))
+    from whereami_tools.report import _write_text_atomically
+    _write_text_atomically(os.path.join(out, "replay.md"), markdown(plan, rows, play_wall))
     logs = os.path.join(out, "logs")
     shutil.rmtree(logs, ignore_errors=True)
     shutil.copytree(os.path.join(work, "logs"), logs)
