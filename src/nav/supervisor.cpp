@@ -177,6 +177,7 @@ bool Supervisor::setGoal(const geometry::Pose2& goal, double now, std::string* w
   progress_time_ = now;
   last_pose_time_ = now;
   approach_.reset();
+  settle_start_ = -1.0;
   controller_->reset();
   state_ = NavState::kPlanning;
   event(fmt("new goal (%.2f, %.2f, %.2f)", goal.x, goal.y, goal.yaw));
@@ -454,6 +455,19 @@ CycleOutput Supervisor::step(const CycleInput& in) {
   const geometry::Pose2 g2l = globalToLocal(in);
   if (approach_.positionReached(in.robot_global, goal_used_)) {
     if (approach_.yawReached(in.robot_global, goal_)) {
+      // Within both tolerances, but a robot still turning (or rolling) can coast out of them
+      // after it is told to stop: stop it, and declare the goal only once odometry says it is
+      // at rest and the heading is still within tolerance (else turn again). A robot whose
+      // odometry never reads still is taken as stopped after kSettleTimeout.
+      if (settle_start_ < 0.0) settle_start_ = in.now;
+      const bool at_rest = std::fabs(in.velocity.v) <= kRestSpeed &&
+                           std::fabs(in.velocity.w) <= kRestYawRate;
+      if (!at_rest && in.now - settle_start_ < kSettleTimeout) {
+        out.cmd = approach_.rotateCommand(in.robot_global, goal_, in.velocity, params_.limits, dt);
+        resetProgress(in);
+        local_plan_.clear();
+        return out;
+      }
       state_ = NavState::kSucceeded;
       plan_.clear();
       local_plan_.clear();
@@ -463,6 +477,7 @@ CycleOutput Supervisor::step(const CycleInput& in) {
       out.driving = false;
       return out;
     }
+    settle_start_ = -1.0;  // out of tolerance (again): turn
     const double err = geometry::normalizeAngle(goal_.yaw - in.robot_global.yaw);
     const Costmap& local = local_->costmap();
     if (!rotationClear(local, local_->footprint(), in.robot_local, err)) {
@@ -486,6 +501,7 @@ CycleOutput Supervisor::step(const CycleInput& in) {
     return out;
   }
 
+  settle_start_ = -1.0;
   ControlInput ci;
   ci.costmap = &local_->costmap();
   ci.footprint = local_->footprint();

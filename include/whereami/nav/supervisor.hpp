@@ -136,6 +136,11 @@ class Supervisor {
   double goal_time_ = 0.0, last_plan_ok_ = 0.0, last_plan_try_ = -1e9, last_control_ok_ = 0.0;
   bool replan_now_ = true;
   bool reachable_checked_ = false;
+  // arrival: the goal is declared once the robot is at rest within both tolerances
+  static constexpr double kRestSpeed = 0.01;    ///< m/s
+  static constexpr double kRestYawRate = 0.02;  ///< rad/s
+  static constexpr double kSettleTimeout = 2.0;  ///< s
+  double settle_start_ = -1.0;  ///< when it first stood within both tolerances (< 0: not)
   // progress
   geometry::Pose2 progress_pose_;
   double progress_time_ = 0.0;

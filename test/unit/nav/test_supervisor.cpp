@@ -71,7 +71,11 @@ struct Rig {
     global->update(t);
     const auto out = sup->step(in);
     for (auto& e : sup->takeEvents()) events.push_back(e);
-    vel = out.driving ? out.cmd : nav::Twist2{};
+    const nav::Twist2 cmd = out.driving ? out.cmd : nav::Twist2{};
+    // A robot with `lag`: its speed moves only part of the way to the command each cycle
+    // (and it coasts when no longer driven).
+    vel.v = lag * vel.v + (1.0 - lag) * cmd.v;
+    vel.w = lag * vel.w + (1.0 - lag) * cmd.w;
     robot.x += vel.v * dt * std::cos(robot.yaw);
     robot.y += vel.v * dt * std::sin(robot.yaw);
     robot.yaw = whereami::geometry::normalizeAngle(robot.yaw + vel.w * dt);
@@ -103,6 +107,7 @@ struct Rig {
   Pose2 robot{1.0, 1.0, 0.0};
   nav::Twist2 vel;
   double t = 0.0, dt = 0.1;
+  double lag = 0.0;  ///< 0: the robot's speed is the command's at once
 };
 
 /// A ring of hits of radius r about (x, y), as a laser at its centre would see it.
@@ -263,4 +268,29 @@ TEST(Supervisor, ABumpBacksOffThenGoesOn) {
   ASSERT_TRUE(rig.runUntilDone(120.0)) << rig.eventLog();
   EXPECT_EQ(rig.sup->state(), nav::NavState::kSucceeded) << rig.sup->reason();
   EXPECT_EQ(rig.sup->bumps(), 1);
+}
+
+// A robot that lags its commands overshoots a heading it is told to stop at. The goal is
+// declared only once it is at rest, and within the tolerance then: it turns back if it coasted
+// out.
+TEST(Supervisor, GoalDeclaredOnlyAtRestWithinTheHeadingTolerance) {
+  for (const double lag : {0.0, 0.6, 0.8}) {
+    Rig rig(roomMap());
+    rig.lag = lag;
+    std::string why;
+    ASSERT_TRUE(rig.sup->setGoal({2.0, 1.0, M_PI / 2}, 0.0, &why)) << why;
+    ASSERT_TRUE(rig.runUntilDone(60.0)) << "lag " << lag << "\n" << rig.eventLog();
+    EXPECT_EQ(rig.sup->state(), nav::NavState::kSucceeded) << rig.sup->reason() << rig.eventLog();
+    // At the moment it is declared, the robot is (nearly) still ...
+    EXPECT_LE(std::fabs(rig.vel.w), 0.02 * 1.01) << "lag " << lag;
+    EXPECT_LE(std::fabs(rig.vel.v), 0.01 * 1.01) << "lag " << lag;
+    // ... and where it then comes to rest is within the tolerances.
+    for (int i = 0; i < 50; ++i) rig.step();
+    const double tol = rig.sup->params().tolerance.yaw_goal_tolerance;
+    EXPECT_LE(std::fabs(whereami::geometry::normalizeAngle(rig.robot.yaw - M_PI / 2)), tol)
+        << "lag " << lag << "\n" << rig.eventLog();
+    EXPECT_LT(std::hypot(rig.robot.x - 2.0, rig.robot.y - 1.0),
+              rig.sup->params().tolerance.xy_goal_tolerance)
+        << "lag " << lag;
+  }
 }
