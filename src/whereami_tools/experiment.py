@@ -295,17 +295,23 @@ class Runner:
                     pass
 
 
+def terminal_bar(total, unit):
+    """A tqdm progress bar when stderr is a terminal and tqdm is there; else None (the caller
+    prints plain lines)."""
+    if not sys.stderr.isatty():
+        return None
+    try:
+        import tqdm
+    except ImportError:
+        return None
+    return tqdm.tqdm(total=total, unit=unit, dynamic_ncols=True)
+
+
 class Progress:
     def __init__(self, total):
         self.total, self.done, self.reached = total, 0, 0
         self.t0 = time.time()
-        self.bar = None
-        if sys.stderr.isatty():
-            try:
-                import tqdm
-                self.bar = tqdm.tqdm(total=total, unit="trial", dynamic_ncols=True)
-            except ImportError:
-                pass
+        self.bar = terminal_bar(total, "trial")
 
     def update(self, row):
         self.done += 1

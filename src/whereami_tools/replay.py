@@ -31,8 +31,8 @@ import types
 import yaml
 
 from whereami_tools import metrics
-from whereami_tools.experiment import UsageError, free_port, package_dir
-from whereami_tools.results import _format_float, _write_atomically
+from whereami_tools.experiment import UsageError, free_port, package_dir, terminal_bar
+from whereami_tools.results import _write_atomically, format_cell as _results_cell
 
 LOCALISERS = ("mcl", "ekf")
 POSE_TOPICS = {"mcl": "amcl_pose", "ekf": "ekf_pose"}
@@ -398,13 +398,7 @@ def metrics_row(localiser, samples, t0, **extra):
 
 
 def format_cell(column, value):
-    if value is None:
-        return ""
-    if column in TEXT_COLUMNS:
-        return str(value)
-    if column in INT_COLUMNS:
-        return str(int(value))
-    return _format_float(value, 4)
+    return _results_cell(column, value, TEXT_COLUMNS, INT_COLUMNS, 4)
 
 
 def write_csv(path, rows):
@@ -652,13 +646,7 @@ class Progress:
     def __init__(self, total):
         self.total, self.done, self.next_report = total, 0, 0.1
         self.t0 = time.time()
-        self.bar = None
-        if sys.stderr.isatty():
-            try:
-                import tqdm
-                self.bar = tqdm.tqdm(total=total, unit="scan", dynamic_ncols=True)
-            except ImportError:
-                pass
+        self.bar = terminal_bar(total, "scan")
 
     def update(self, bag_t):
         self.done += 1

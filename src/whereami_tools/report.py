@@ -14,7 +14,6 @@ import math
 import os
 import re
 import sys
-import tempfile
 import warnings
 
 from whereami_tools import results as results_table
@@ -559,28 +558,9 @@ def _new_figure(width=8.0, height=6.0):
     return figure
 
 
-def _temporary_beside(path):
-    """A new file next to path (same file system, for os.replace), with umask permissions."""
-    directory = os.path.dirname(os.path.abspath(path))
-    os.makedirs(directory, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp",
-                                         dir=directory)
-    mask = os.umask(0)
-    os.umask(mask)
-    os.fchmod(handle, 0o666 & ~mask)
-    return handle, temporary
-
-
 def _save(figure, path):
-    handle, temporary = _temporary_beside(path)
-    os.close(handle)
-    try:
-        figure.savefig(temporary, dpi=PLOT_DPI, format="png")
-        os.replace(temporary, path)
-    except BaseException:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-        raise
+    with results_table.atomic_file(path, binary=True) as f:
+        figure.savefig(f, dpi=PLOT_DPI, format="png")
     return path
 
 
@@ -893,15 +873,8 @@ def _figure_html(out_dir, image):
 
 
 def _write_text_atomically(path, text):
-    handle, temporary = _temporary_beside(path)
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(temporary, path)
-    except BaseException:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-        raise
+    with results_table.atomic_file(path) as f:
+        f.write(text)
     return path
 
 

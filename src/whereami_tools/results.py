@@ -7,6 +7,7 @@ the output directory). Times are simulated seconds, empty when not reached. Writ
 atomic (temporary file, then os.replace); append_row flushes and fsyncs each row, so an
 interrupted run keeps every finished trial.
 """
+import contextlib
 import csv
 import io
 import math
@@ -54,19 +55,21 @@ def _format_float(value, decimals):
     return "0" + text[2:] if text.startswith("-0") and float(text) == 0.0 else text
 
 
-def _format_cell(column, value):
+def format_cell(column, value, text_columns=TEXT_COLUMNS, int_columns=INT_COLUMNS,
+                decimals=FLOAT_DECIMALS):
+    """One CSV cell: None and NaN empty, text as is, integers checked, floats to `decimals`."""
     if value is None:
         return ""
-    if column in TEXT_COLUMNS:
+    if column in text_columns:
         return str(value)
-    if column in INT_COLUMNS:
+    if column in int_columns:
         if isinstance(value, float):
             if math.isnan(value):
                 return ""
             if value != int(value):
                 raise ValueError("%s must be an integer, got %r" % (column, value))
         return str(int(value))
-    return _format_float(value, FLOAT_DECIMALS)
+    return _format_float(value, decimals)
 
 
 def _validated_cells(index, row):
@@ -82,37 +85,45 @@ def _validated_cells(index, row):
     cells = {}
     for column in COLUMNS:
         try:
-            cells[column] = _format_cell(column, row.get(column))
+            cells[column] = format_cell(column, row.get(column))
         except (TypeError, ValueError) as error:
             raise ValueError("%s: %s" % (where, error)) from None
     return cells
 
 
-def _umask_permissions():
-    mask = os.umask(0)
-    os.umask(mask)
-    return 0o666 & ~mask
+@contextlib.contextmanager
+def atomic_file(path, binary=False, newline=None):
+    """Open a new file beside `path` (its folder made if need be; umask permissions) for
+    writing, and put it in place of `path` only when the block ends without an exception: a
+    reader sees the old file or the whole new one, never half of it."""
+    directory = os.path.dirname(os.path.abspath(path))
+    os.makedirs(directory, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp",
+                                         dir=directory)
+    try:
+        mask = os.umask(0)
+        os.umask(mask)
+        os.fchmod(handle, 0o666 & ~mask)
+        if binary:
+            f = os.fdopen(handle, "wb")
+        else:
+            f = os.fdopen(handle, "w", encoding="utf-8", newline=newline)
+        with f:
+            yield f
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(temporary, path)
+    except BaseException:
+        if os.path.exists(temporary):
+            os.unlink(temporary)
+        raise
 
 
 def _write_atomically(path, header, cell_rows):
-    directory = os.path.dirname(os.path.abspath(path))
-    os.makedirs(directory, exist_ok=True)
-    handle = tempfile.NamedTemporaryFile("w", newline="", encoding="utf-8", dir=directory,
-                                         delete=False, suffix=".tmp",
-                                         prefix="." + os.path.basename(path) + ".")
-    try:
-        os.chmod(handle.name, _umask_permissions())
-        with handle:
-            writer = csv.DictWriter(handle, fieldnames=header, lineterminator="\n")
-            writer.writeheader()
-            writer.writerows(cell_rows)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(handle.name, path)
-    except BaseException:
-        if os.path.exists(handle.name):
-            os.unlink(handle.name)
-        raise
+    with atomic_file(path, newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=header, lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(cell_rows)
 
 
 def write_results(path, rows):
