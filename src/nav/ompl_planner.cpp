@@ -23,12 +23,15 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
 #include <utility>
 #include <vector>
+
+#include "whereami/map/distance_transform.hpp"
 
 namespace whereami::nav {
 namespace {
@@ -45,6 +48,8 @@ constexpr double kRotationWeight = 0.5;
 /// With `simplify`, the planner stops at this share of the budget once it has a path, leaving
 /// the rest to the simplifier.
 constexpr double kSolveShare = 0.8;
+/// Without a roomy path by this share of the budget the planner goes on under the plain rule.
+constexpr double kRoomyShare = 0.5;
 
 Pose2 toPose(const ob::State* state) {
   const auto* s = state->as<ob::SE2StateSpace::StateType>();
@@ -407,6 +412,48 @@ bool nearestValid(const Costmap& costmap, const Pose2& centre, double radius,
   return found;
 }
 
+/// Steps (8-connected, a diagonal one step) from cell `from` to cell `to` of `costmap` (row-major
+/// indices) through cells where `passable(index)`, or -1 when there is no way. A* on a bucket
+/// queue, the heuristic the steps left with nothing in the way.
+template <typename Passable>
+int gridSteps(const Costmap& costmap, int from, int to, Passable&& passable) {
+  const int w = costmap.width(), h = costmap.height();
+  const int tx = to % w, ty = to / w;
+  auto heuristic = [&](int i) { return std::max(std::abs(i % w - tx), std::abs(i / w - ty)); };
+  std::vector<int> steps(costmap.cells().size(), -1);
+  std::vector<std::uint8_t> closed(costmap.cells().size(), 0);
+  std::vector<std::vector<int>> open;  // by f = steps + heuristic, from f of `from` on
+  const int f0 = heuristic(from);
+  auto push = [&](int i, int g) {
+    const std::size_t b = static_cast<std::size_t>(g + heuristic(i) - f0);
+    if (open.size() <= b) open.resize(b + 1);
+    open[b].push_back(i);
+    steps[i] = g;
+  };
+  push(from, 0);
+  for (std::size_t b = 0; b < open.size(); ++b) {
+    while (!open[b].empty()) {
+      const int i = open[b].back();
+      open[b].pop_back();
+      if (closed[i]) continue;
+      closed[i] = 1;
+      if (i == to) return steps[i];
+      const int x = i % w, y = i / w;
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int nx = x + dx, ny = y + dy;
+          if ((!dx && !dy) || nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
+          const int n = ny * w + nx;
+          if (closed[n] || (steps[n] >= 0 && steps[n] <= steps[i] + 1)) continue;
+          if (n != to && !passable(n)) continue;
+          push(n, steps[i] + 1);
+        }
+      }
+    }
+  }
+  return -1;
+}
+
 std::string format(const char* fmt, double value) {
   char text[160];
   std::snprintf(text, sizeof text, fmt, value);
@@ -538,15 +585,17 @@ PlanResult OmplPlanner::plan(const Costmap& costmap, const Footprint& footprint,
   // A robot touching a wall plans from the nearest valid pose within its circumscribed radius,
   // turning as little as it can; one that turns on the spot, from the nearest where it can turn
   // a quarter either way if there is one (just off a wall it faces, it could not turn at all).
-  auto canTurn = [&](const Pose2& p) {
+  using Validity = std::function<bool(const Pose2&)>;
+  auto canTurnWith = [&](const Validity& ok, const Pose2& p) {
     if (!se2) return true;
     const int n = static_cast<int>(std::ceil(M_PI / 2 * sweep / step));
     for (int k = 1; k <= n; ++k) {
       const double turn = M_PI / 2 * k / n;
-      if (!valid({p.x, p.y, p.yaw + turn}) || !valid({p.x, p.y, p.yaw - turn})) return false;
+      if (!ok({p.x, p.y, p.yaw + turn}) || !ok({p.x, p.y, p.yaw - turn})) return false;
     }
     return true;
   };
+  auto canTurn = [&](const Pose2& p) { return canTurnWith(valid, p); };
   Pose2 from = start;
   const bool escape = !valid(start);
   if (escape) {
@@ -577,7 +626,55 @@ PlanResult OmplPlanner::plan(const Costmap& costmap, const Footprint& footprint,
     return r;
   }
 
-  try {
+  // Roomy where there is room: the centre at least narrowDistance from every obstacle (or
+  // unknown cell, unless allow_unknown), where the robot can turn on the spot and a controller
+  // that cuts corners stays clear, except within that distance (and two cells) of the start and
+  // the goal. Paths that merely keep the footprint off lethal cells graze every corner they
+  // turn round. There is room when a search of the grid finds a roomy way at most half as long
+  // again as the plain one (and a metre). A planner that has no roomy path by half the budget
+  // (a large map, a tight way) goes on under the plain rule, its tree still valid.
+  const double narrow = narrowDistance(footprint, map.resolution());
+  std::vector<std::uint8_t> blocked(map.cells().size());
+  for (std::size_t i = 0; i < blocked.size(); ++i) blocked[i] = map.cells()[i] >= kLethal;
+  const std::vector<float> clearance = map::distanceTo(map.width(), map.height(), blocked);
+  const float narrow_cells = static_cast<float>(narrow / map.resolution());
+  const double end_radius = narrow + 2.0 * map.resolution();
+  auto nearEnds = [&](double x, double y) {
+    return std::hypot(x - from.x, y - from.y) <= end_radius ||
+           std::hypot(x - r.goal_used.x, y - r.goal_used.y) <= end_radius;
+  };
+  const Validity roomy = [&](const Pose2& p) {
+    if (!valid(p)) return false;
+    if (nearEnds(p.x, p.y)) return true;
+    int x, y;
+    map.worldToCell(p.x, p.y, &x, &y);
+    return clearance[map.index(x, y)] >= narrow_cells;
+  };
+  int fx, fy, gx, gy;
+  map.worldToCell(from.x, from.y, &fx, &fy);
+  map.worldToCell(r.goal_used.x, r.goal_used.y, &gx, &gy);
+  const int from_cell = static_cast<int>(map.index(fx, fy));
+  const int goal_cell = static_cast<int>(map.index(gx, gy));
+  auto centreOk = [&](int i) { return map.cells()[i] < params_.lethal_cost; };
+  const int roomy_steps = gridSteps(map, from_cell, goal_cell, [&](int i) {
+    if (!centreOk(i)) return false;
+    if (clearance[i] >= narrow_cells) return true;
+    double x, y;
+    map.cellCentre(i % map.width(), i / map.width(), &x, &y);
+    return nearEnds(x, y);
+  });
+  const bool use_roomy =
+      roomy_steps >= 0 && roomy_steps <= 1.5 * gridSteps(map, from_cell, goal_cell, centreOk) +
+                                             static_cast<int>(std::ceil(1.0 / map.resolution()));
+
+  std::atomic<bool> plain{!use_roomy};
+  const Clock::time_point relax_at =
+      t0 + std::chrono::duration_cast<Clock::duration>(budget * kRoomyShare);
+  const Validity rule = [&](const Pose2& p) { return plain ? valid(p) : roomy(p); };
+
+  // The plan under the validity `ok`: its path (poses every `spacing`) into `out`; false, with
+  // `out->reason`, when there is none.
+  auto attempt = [&](const Validity& ok, PlanResult* out) {
     ob::StateSpacePtr space;
     if (se2) {
       space = std::make_shared<TurnDriveSpace>();
@@ -596,14 +693,14 @@ PlanResult OmplPlanner::plan(const Costmap& costmap, const Footprint& footprint,
     space->as<ob::SE2StateSpace>()->setBounds(bounds);
 
     auto si = std::make_shared<ob::SpaceInformation>(space);
-    si->setStateValidityChecker([&](const ob::State* s) { return valid(toPose(s)); });
+    si->setStateValidityChecker([&](const ob::State* st) { return ok(toPose(st)); });
     // The motion as the robot drives it, and what PRM* checks (both ways when it differs).
     ob::MotionValidatorPtr forward, checker;
     const bool both_ways = params_.planner == "prmstar" && !space->hasSymmetricInterpolate();
     if (se2) {
-      forward = std::make_shared<TurnDriveMotionValidator>(si, sweep, spacing, valid);
+      forward = std::make_shared<TurnDriveMotionValidator>(si, sweep, spacing, ok);
       if (both_ways) {
-        checker = std::make_shared<BothWays<TurnDriveMotionValidator>>(si, sweep, spacing, valid);
+        checker = std::make_shared<BothWays<TurnDriveMotionValidator>>(si, sweep, spacing, ok);
       }
     } else {
       forward = std::make_shared<ob::DiscreteMotionValidator>(si);
@@ -623,23 +720,23 @@ PlanResult OmplPlanner::plan(const Costmap& costmap, const Footprint& footprint,
     // quarter either way, and to the last one straight behind the goal, and drive the rest.
     ob::ScopedState<> plan_from(s), plan_to(g);
     bool departure = false, approach = false;
-    auto straightTo = [&](const Pose2& p, double direction, ob::ScopedState<>* out) {
+    auto straightTo = [&](const Pose2& p, double direction, ob::ScopedState<>* to) {
       for (double d = step; d <= 4.0 * sweep + 1e-9; d += step) {
         const Pose2 q{p.x + direction * d * std::cos(p.yaw), p.y + direction * d * std::sin(p.yaw),
                       p.yaw};
-        if (!valid(q)) return false;
-        if (canTurn(q)) {
-          setPose(out->get(), q);
+        if (!ok(q)) return false;
+        if (canTurnWith(ok, q)) {
+          setPose(to->get(), q);
           return true;
         }
       }
       return false;
     };
     if (se2 && !si->checkMotion(s.get(), g.get())) {
-      departure = !escape && !canTurn(from) && straightTo(from, 1.0, &plan_from) &&
+      departure = !escape && !canTurnWith(ok, from) && straightTo(from, 1.0, &plan_from) &&
                   forward->checkMotion(s.get(), plan_from.get());
       if (!departure) plan_from = s;
-      approach = !canTurn(r.goal_used) && straightTo(r.goal_used, -1.0, &plan_to) &&
+      approach = !canTurnWith(ok, r.goal_used) && straightTo(r.goal_used, -1.0, &plan_to) &&
                  forward->checkMotion(plan_to.get(), g.get());
       if (!approach) plan_to = g;
     }
@@ -647,6 +744,12 @@ PlanResult OmplPlanner::plan(const Costmap& costmap, const Footprint& footprint,
     pdef->setStartAndGoalStates(plan_from, plan_to);
     auto objective = std::make_shared<ob::PathLengthOptimizationObjective>(si);
     pdef->setOptimizationObjective(objective);
+    // RRT* and Informed RRT* report each better path as they go (the problem holds one only once
+    // solve() returns); PRM* does not, so it runs until the deadline, plain from half of it.
+    std::atomic<bool> solved{false};
+    pdef->setIntermediateSolutionCallback([&](const ob::Planner*,
+                                              const std::vector<const ob::State*>&,
+                                              const ob::Cost&) { solved = true; });
 
     og::PathGeometric path(si);
     std::unique_ptr<og::PathGeometric> raw;  // the planner's, before simplification
@@ -660,18 +763,19 @@ PlanResult OmplPlanner::plan(const Costmap& costmap, const Footprint& footprint,
       const ob::PlannerTerminationCondition stop_cancelled(isCancelled);
       const ob::PlannerTerminationCondition stop_solving([&] {
         const Clock::time_point now = Clock::now();
-        return now >= deadline ||
-               (params_.simplify && now >= solved_by && pdef->hasExactSolution());
+        const bool found = solved || pdef->hasExactSolution();
+        if (!found && !plain && now >= relax_at) plain = true;
+        return now >= deadline || (params_.simplify && now >= solved_by && found);
       });
       const ob::PlannerStatus status =
           planner->solve(ob::plannerOrTerminationCondition(stop_cancelled, stop_solving));
       if (isCancelled()) {
-        r.reason = "cancelled";
-        return r;
+        out->reason = "cancelled";
+        return false;
       }
       if (status != ob::PlannerStatus::EXACT_SOLUTION) {
-        r.reason = format("no path found within %.2f s", params_.time_budget);
-        return r;
+        out->reason = format("no path found within %.2f s", params_.time_budget);
+        return false;
       }
       path = *pdef->getSolutionPath()->as<og::PathGeometric>();
       if (params_.simplify) {
@@ -682,8 +786,8 @@ PlanResult OmplPlanner::plan(const Costmap& costmap, const Footprint& footprint,
         simplifier.simplify(path,
                             ob::plannerOrTerminationCondition(stop_cancelled, stop_simplifying));
         if (isCancelled()) {
-          r.reason = "cancelled";
-          return r;
+          out->reason = "cancelled";
+          return false;
         }
       }
     }
@@ -722,22 +826,23 @@ PlanResult OmplPlanner::plan(const Costmap& costmap, const Footprint& footprint,
       complete(path);
     }
     if (!drivable(path)) {
-      r.reason = "OMPL's path failed its final check";
-      return r;
+      out->reason = "OMPL's path failed its final check";
+      return false;
     }
 
     // Poses `spacing` apart at most (the ones the motion validator checked), start and goal
     // exact.
+    Path& poses = out->path;
     const std::vector<ob::State*>& states = path.getStates();
-    r.path.push_back(start);
+    poses.push_back(start);
     if (escape) {  // straight out, unchecked
       const int n = outputSteps(std::hypot(from.x - start.x, from.y - start.y), spacing);
       for (int j = 1; j < n; ++j) {
         const double t = static_cast<double>(j) / n;
-        r.path.push_back(
+        poses.push_back(
             {start.x + t * (from.x - start.x), start.y + t * (from.y - start.y), start.yaw});
       }
-      r.path.push_back(from);
+      poses.push_back(from);
     }
     if (se2) {
       for (std::size_t k = 1; k < states.size(); ++k) {
@@ -747,9 +852,9 @@ PlanResult OmplPlanner::plan(const Costmap& costmap, const Footprint& footprint,
         const int n = outputSteps(length, spacing);
         for (int j = 1; j < n; ++j) {
           const double t = static_cast<double>(j) / n;
-          r.path.push_back({a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), 0.0});
+          poses.push_back({a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), 0.0});
         }
-        r.path.push_back(b);
+        poses.push_back(b);
       }
     } else {
       ob::State* between = si->allocState();
@@ -757,17 +862,26 @@ PlanResult OmplPlanner::plan(const Costmap& costmap, const Footprint& footprint,
         const int n = outputSteps(space->distance(states[k - 1], states[k]), spacing);
         for (int j = 1; j < n; ++j) {
           space->interpolate(states[k - 1], states[k], static_cast<double>(j) / n, between);
-          r.path.push_back(toPose(between));
+          poses.push_back(toPose(between));
         }
-        r.path.push_back(toPose(states[k]));
+        poses.push_back(toPose(states[k]));
       }
       si->freeState(between);
     }
+    return true;
+  };
+
+  PlanResult found;
+  try {
+    if (!attempt(rule, &found)) {
+      r.reason = isCancelled() ? "cancelled" : found.reason;
+      return r;
+    }
   } catch (const ompl::Exception& e) {
-    r.path.clear();
     r.reason = std::string("OMPL: ") + e.what();
     return r;
   }
+  r.path = std::move(found.path);
   if (r.path.size() == 1) r.path.push_back(r.goal_used);
   r.path.back() = r.goal_used;
   if (se2) setHeadings(&r.path, r.goal_used.yaw);

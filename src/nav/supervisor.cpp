@@ -1,10 +1,12 @@
 #include "whereami/nav/supervisor.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <deque>
 #include <stdexcept>
+#include <utility>
 
 namespace whereami::nav {
 namespace {
@@ -89,16 +91,105 @@ void validate(const SupervisorParams& p) {
   validate(p.limits);
 }
 
+AsyncPlanner::AsyncPlanner(GlobalPlanner* planner, bool threaded)
+    : planner_(planner), threaded_(threaded) {
+  if (threaded_) thread_ = std::thread([this] { run(); });
+}
+
+AsyncPlanner::~AsyncPlanner() { shutdown(); }
+
+void AsyncPlanner::request(Request request) {
+  if (!threaded_ || stop_) {
+    const std::uint64_t generation = ++generation_;
+    PlanResult r;
+    if (stop_) {
+      r.reason = "the planner has shut down";
+    } else {
+      r = planner_->plan(*request.costmap, request.footprint, request.start, request.goal);
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (generation == generation_) result_ = std::move(r);
+    return;
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++generation_;
+    pending_ = std::move(request);
+    result_.reset();
+  }
+  wake_.notify_one();
+}
+
+void AsyncPlanner::cancel() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++generation_;
+  pending_.reset();
+  result_.reset();
+}
+
+bool AsyncPlanner::planningLocked() const {
+  return pending_.has_value() || (running_ != 0 && running_ == generation_);
+}
+
+bool AsyncPlanner::planning() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return planningLocked();
+}
+
+bool AsyncPlanner::take(PlanResult* result, double wait) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  if (!result_ && wait > 0.0) {
+    done_.wait_for(lock, std::chrono::duration<double>(wait),
+                   [&] { return result_.has_value() || !planningLocked(); });
+  }
+  if (!result_) return false;
+  *result = std::move(*result_);
+  result_.reset();
+  return true;
+}
+
+void AsyncPlanner::shutdown() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+    ++generation_;
+    pending_.reset();
+    result_.reset();
+  }
+  wake_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+void AsyncPlanner::run() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  while (true) {
+    wake_.wait(lock, [&] { return stop_ || pending_.has_value(); });
+    if (stop_) return;
+    const Request request = std::move(*pending_);
+    pending_.reset();
+    const std::uint64_t generation = generation_;
+    running_ = generation;
+    lock.unlock();
+    PlanResult r = planner_->plan(*request.costmap, request.footprint, request.start, request.goal,
+                                  [&] { return stop_ || generation_ != generation; });
+    lock.lock();
+    running_ = 0;
+    if (!stop_ && generation_ == generation) result_ = std::move(r);
+    done_.notify_all();
+  }
+}
+
 Supervisor::Supervisor(const SupervisorParams& params, GlobalPlanner* planner,
                        LocalController* controller, LayeredCostmap* global_costmap,
-                       LayeredCostmap* local_costmap, const Costmap* static_costmap)
+                       LayeredCostmap* local_costmap, const Costmap* static_costmap,
+                       bool plan_in_thread)
     : params_(params),
-      planner_(planner),
       controller_(controller),
       global_(global_costmap),
       local_(local_costmap),
       static_(static_costmap),
-      approach_(params.tolerance) {
+      approach_(params.tolerance),
+      planning_(planner, plan_in_thread) {
   validate(params_);
   if (params_.recovery_behavior_enabled) {
     sequence_.push_back(RecoveryKind::kClearCostmaps);
@@ -117,6 +208,10 @@ std::vector<std::string> Supervisor::takeEvents() {
 
 std::string Supervisor::recovery() const {
   return state_ == NavState::kRecovering ? toString(running_) : "";
+}
+
+std::string Supervisor::recoveryReason() const {
+  return state_ == NavState::kRecovering ? failure_ : "";
 }
 
 bool Supervisor::setGoal(const geometry::Pose2& goal, double now, std::string* why) {
@@ -156,6 +251,7 @@ bool Supervisor::setGoal(const geometry::Pose2& goal, double now, std::string* w
     }
   }
   if (active()) event("goal pre-empted by a new one");
+  dropPlanRequest();
   goal_ = goal;
   goal_used_ = goal;
   goal_time_ = now;
@@ -185,6 +281,7 @@ bool Supervisor::setGoal(const geometry::Pose2& goal, double now, std::string* w
 
 void Supervisor::cancel() {
   if (active()) event("goal cancelled");
+  dropPlanRequest();
   state_ = NavState::kIdle;
   plan_.clear();
   local_plan_.clear();
@@ -210,11 +307,13 @@ void Supervisor::onContact(const Point2& contact_in_base, double now) {
 }
 
 void Supervisor::onMapChanged() {
+  dropPlanRequest();
   replan_now_ = true;
   reachable_checked_ = false;
 }
 
 void Supervisor::abort(const std::string& why) {
+  dropPlanRequest();
   reason_ = why;
   state_ = NavState::kAborted;
   plan_.clear();
@@ -267,10 +366,18 @@ bool Supervisor::goalReachableInMap(const geometry::Pose2& from, std::string* wh
   return false;
 }
 
-bool Supervisor::tryPlan(const CycleInput& in) {
+void Supervisor::requestPlan(const CycleInput& in) {
   last_plan_try_ = in.now;
   replan_now_ = false;
-  PlanResult r = planner_->plan(global_->costmap(), global_->footprint(), in.robot_global, goal_);
+  plan_pending_ = true;
+  planning_.request({std::make_shared<const Costmap>(global_->costmap()), global_->footprint(),
+                     in.robot_global, goal_});
+}
+
+Supervisor::PlanUpdate Supervisor::takePlan(const CycleInput& in, double wait) {
+  PlanResult r;
+  if (!plan_pending_ || !planning_.take(&r, wait)) return PlanUpdate::kNone;
+  plan_pending_ = false;
   if (r.ok) {
     plan_ = std::move(r.path);
     plan_index_ = 0;
@@ -278,10 +385,16 @@ bool Supervisor::tryPlan(const CycleInput& in) {
     goal_used_.x = r.goal_used.x;
     goal_used_.y = r.goal_used.y;
     last_plan_ok_ = in.now;
-    return true;
+    return PlanUpdate::kNew;
   }
   failure_ = "no plan: " + r.reason;
-  return false;
+  return PlanUpdate::kFailed;
+}
+
+void Supervisor::dropPlanRequest() {
+  if (!plan_pending_) return;
+  plan_pending_ = false;
+  planning_.cancel();
 }
 
 void Supervisor::startRecovery(const std::string& reason, const CycleInput& in) {
@@ -295,6 +408,7 @@ void Supervisor::startRecovery(const std::string& reason, const CycleInput& in) 
                                    : "; recoveries tried: " + tried + "; giving up"));
     return;
   }
+  dropPlanRequest();  // made on the costmap before the recovery changes it
   running_ = sequence_[next_recovery_++];
   state_ = NavState::kRecovering;
   recovery_started_ = now;
@@ -396,11 +510,13 @@ CycleOutput Supervisor::step(const CycleInput& in) {
 
   if (pending_bump_) {
     pending_bump_ = false;
+    dropPlanRequest();
     running_ = RecoveryKind::kBackOff;
     state_ = NavState::kRecovering;
     recovery_started_ = in.now;
     recovery_fresh_ = true;
-    event("bumped into something the costmap did not show: backing off and replanning");
+    failure_ = "bumped into something the costmap did not show";
+    event(failure_ + ": backing off and replanning");
   }
 
   if (state_ == NavState::kRecovering) {
@@ -411,6 +527,7 @@ CycleOutput Supervisor::step(const CycleInput& in) {
     }
     // Done: plan afresh, with fresh patience.
     state_ = NavState::kPlanning;
+    failure_.clear();
     replan_now_ = true;
     last_plan_ok_ = last_control_ok_ = in.now;
     resetProgress(in);
@@ -428,32 +545,44 @@ CycleOutput Supervisor::step(const CycleInput& in) {
     }
   }
 
+  // A plan asked for this cycle may be worth a short wait (A*'s comes in milliseconds); one
+  // that takes longer is picked up in a later cycle.
+  const double plan_wait = 0.25 * dt;
   if (state_ == NavState::kPlanning) {
-    if (tryPlan(in)) {
+    const bool asked = !plan_pending_;
+    if (asked) requestPlan(in);
+    if (takePlan(in, asked ? plan_wait : 0.0) == PlanUpdate::kNew) {
       state_ = NavState::kControlling;
       last_control_ok_ = in.now;
       resetProgress(in);
       if (!std::isfinite(remaining_at_recovery_)) remaining_at_recovery_ = pathLength(plan_);
     } else if (in.now - last_plan_ok_ > params_.planner_patience) {
+      if (plan_pending_ && failure_.empty()) failure_ = "no plan: the planner has not answered";
       startRecovery(failure_ + fmt(" for %.1f s", in.now - last_plan_ok_), in);
     }
     return out;
   }
 
-  // Controlling.
+  // Controlling, on the plan it has while a new one is being made.
   const bool replan_due =
       params_.planner_frequency > 0.0 && in.now - last_plan_try_ >= 1.0 / params_.planner_frequency;
-  if ((replan_now_ || replan_due) && !approach_.positionReached(in.robot_global, goal_used_)) {
-    if (!tryPlan(in) && in.now - last_plan_ok_ > params_.planner_patience) {
-      startRecovery(failure_ + fmt(" for %.1f s", in.now - last_plan_ok_), in);
-      return out;
-    }
+  bool asked = false;
+  if ((replan_now_ || replan_due) && !plan_pending_ &&
+      !approach_.positionReached(in.robot_global, goal_used_)) {
+    requestPlan(in);
+    asked = true;
+  }
+  if (takePlan(in, asked ? plan_wait : 0.0) == PlanUpdate::kFailed &&
+      in.now - last_plan_ok_ > params_.planner_patience) {
+    startRecovery(failure_ + fmt(" for %.1f s", in.now - last_plan_ok_), in);
+    return out;
   }
 
   // Arrival: position latched, then the goal's yaw on the spot.
   const geometry::Pose2 g2l = globalToLocal(in);
   if (approach_.positionReached(in.robot_global, goal_used_)) {
     if (approach_.yawReached(in.robot_global, goal_)) {
+      dropPlanRequest();
       state_ = NavState::kSucceeded;
       plan_.clear();
       local_plan_.clear();

@@ -5,7 +5,10 @@
 // ~global_plan, ~local_plan, ~nav_status. Services: ~make_plan, ~clear_costmaps.
 // Params: config/nav.yaml (the table in whereami/nav/nav_params.hpp).
 // The costmaps, planners, controllers and the supervisor are whereami::nav; this file only
-// moves data between them and ROS.
+// moves data between them and ROS. Threads: the control cycle and every subscription run in
+// ros::spin's; the supervisor plans in a thread of its own, on a copy of the global costmap;
+// ~make_plan is served from a spinner of its own, on its own planner and a copy of the global
+// costmap taken under snapshot_mutex_ (which the spin thread holds while it changes them).
 #include <actionlib/server/simple_action_server.h>
 #include <geometry_msgs/PolygonStamped.h>
 #include <geometry_msgs/PoseStamped.h>
@@ -17,6 +20,7 @@
 #include <nav_msgs/OccupancyGrid.h>
 #include <nav_msgs/Odometry.h>
 #include <nav_msgs/Path.h>
+#include <ros/callback_queue.h>
 #include <ros/ros.h>
 #include <sensor_msgs/LaserScan.h>
 #include <std_srvs/Empty.h>
@@ -29,6 +33,7 @@
 #include <cmath>
 #include <iostream>
 #include <memory>
+#include <mutex>
 #include <set>
 #include <string>
 
@@ -117,11 +122,8 @@ class NavNode {
         inflation = needed;
         nav::shareSettings(&params_);
       }
-      if (params_.planner == "ompl") {
-        planner_ = std::make_unique<nav::OmplPlanner>(params_.ompl);
-      } else {
-        planner_ = std::make_unique<nav::AStarPlanner>(params_.astar);
-      }
+      planner_ = makePlanner();
+      service_planner_ = makePlanner();
       if (params_.controller == "rpp") {
         controller_ = std::make_unique<nav::RppController>(params_.rpp);
       } else {
@@ -134,6 +136,11 @@ class NavNode {
     for (const auto& n : conv::unknownParams(pnh_, nav::paramTable(&params_))) {
       ROS_WARN("move_base: unknown parameter %s (ignored; see config/nav.yaml)", n.c_str());
     }
+  }
+
+  ~NavNode() {
+    plan_spinner_.reset();  // an answer to make_plan in progress ends first
+    supervisor_.reset();    // joins the planner thread
   }
 
   const std::string& fatal() const { return fatal_; }
@@ -165,7 +172,10 @@ class NavNode {
       contacts_sub_ = nh_.subscribe(params_.contacts_topic, 10, &NavNode::onContacts, this);
     }
     simple_goal_sub_ = nh_.subscribe("move_base_simple/goal", 1, &NavNode::onSimpleGoal, this);
-    make_plan_srv_ = pnh_.advertiseService("make_plan", &NavNode::onMakePlan, this);
+    plan_nh_.setCallbackQueue(&plan_queue_);
+    make_plan_srv_ = plan_nh_.advertiseService("make_plan", &NavNode::onMakePlan, this);
+    plan_spinner_ = std::make_unique<ros::AsyncSpinner>(1, &plan_queue_);
+    plan_spinner_->start();
     clear_srv_ = pnh_.advertiseService("clear_costmaps", &NavNode::onClearCostmaps, this);
     map_source_ = std::make_unique<conv::MapSource>(
         nh_, "move_base", true, false,
@@ -185,6 +195,19 @@ class NavNode {
 
  private:
   // --- configuration -----------------------------------------------------------------------
+  std::unique_ptr<nav::GlobalPlanner> makePlanner() const {
+    if (params_.planner == "ompl") return std::make_unique<nav::OmplPlanner>(params_.ompl);
+    return std::make_unique<nav::AStarPlanner>(params_.astar);
+  }
+
+  /// On the current costmaps, planning in a thread of its own (the old one's is joined).
+  void makeSupervisor() {
+    supervisor_.reset();
+    supervisor_ = std::make_unique<nav::Supervisor>(params_.supervisor, planner_.get(),
+                                                    controller_.get(), global_.costmap.get(),
+                                                    local_.costmap.get(), &static_costmap_, true);
+  }
+
   nav::Footprint readFootprint() {
     nav::Footprint f;
     if (!params_.footprint.empty()) {
@@ -204,6 +227,7 @@ class NavNode {
 
   // --- map and costmaps --------------------------------------------------------------------
   bool applyMap(const nav_msgs::OccupancyGrid& msg) {
+    std::lock_guard<std::mutex> lock(snapshot_mutex_);
     whereami::map::OccupancyGrid grid;
     try {
       grid = conv::fromOccupancyGridMsg(msg);
@@ -272,9 +296,7 @@ class NavNode {
     nav::inflate(static_costmap_, nav::inscribedRadius(footprint_), global_.params.inflation);
     const bool had_goal = supervisor_ && supervisor_->active();
     const Pose2 goal = had_goal ? supervisor_->goal() : Pose2{};
-    supervisor_ = std::make_unique<nav::Supervisor>(params_.supervisor, planner_.get(),
-                                                    controller_.get(), global_.costmap.get(),
-                                                    local_.costmap.get(), &static_costmap_);
+    makeSupervisor();
     if (had_goal) {
       std::string why;
       if (!supervisor_->setGoal(goal, ros::Time::now().toSec(), &why)) finishGoal(false, why);
@@ -423,20 +445,30 @@ class NavNode {
     return true;
   }
 
+  /// In the make_plan spinner's thread: on a copy of the global costmap, with a planner of its
+  /// own, so the control cycle goes on meanwhile.
   bool onMakePlan(nav_msgs::GetPlan::Request& req, nav_msgs::GetPlan::Response& res) {
     res.plan.header.frame_id = global_.params.global_frame;
     res.plan.header.stamp = ros::Time::now();
-    if (!global_.costmap) {
+    std::unique_ptr<nav::Costmap> costmap;
+    Pose2 start, goal;
+    bool have_pose;
+    {
+      std::lock_guard<std::mutex> lock(snapshot_mutex_);
+      if (global_.costmap) costmap = std::make_unique<nav::Costmap>(global_.costmap->costmap());
+      start = robot_global_;
+      have_pose = have_pose_;
+    }
+    if (!costmap) {
       ROS_WARN("move_base: make_plan: no map yet");
       return true;
     }
-    Pose2 start = robot_global_, goal;
     std::string why;
     if (!req.start.header.frame_id.empty() && !goalInGlobal(req.start, &start, &why)) {
       ROS_WARN("move_base: make_plan: bad start: %s", why.c_str());
       return true;
     }
-    if (req.start.header.frame_id.empty() && !have_pose_) {
+    if (req.start.header.frame_id.empty() && !have_pose) {
       ROS_WARN("move_base: make_plan: no start given and the robot's pose is unknown");
       return true;
     }
@@ -444,8 +476,7 @@ class NavNode {
       ROS_WARN("move_base: make_plan: bad goal: %s", why.c_str());
       return true;
     }
-    const nav::PlanResult r =
-        planner_->plan(global_.costmap->costmap(), footprint_, start, goal, {});
+    const nav::PlanResult r = service_planner_->plan(*costmap, footprint_, start, goal, {});
     if (!r.ok) {
       ROS_WARN("move_base: make_plan: %s", r.reason.c_str());
       return true;
@@ -464,6 +495,7 @@ class NavNode {
 
   // --- the control cycle -------------------------------------------------------------------
   void cycle() {
+    std::lock_guard<std::mutex> lock(snapshot_mutex_);
     const ros::WallTime t0 = ros::WallTime::now();
     const ros::Time now = ros::Time::now();
     if (clock_.observe(now) == conv::TimeJumpDetector::Step::kJumpedBack) onTimeJump(now);
@@ -550,10 +582,14 @@ class NavNode {
       h->last_publish = -1e9;
     }
     last_scan_time_ = ros::Time();
-    if (supervisor_ && supervisor_->active()) {
+    if (!supervisor_) return;
+    if (supervisor_->active()) {
       supervisor_->cancel();
+      logEvents();
       finishGoal(false, "time jumped back (the world was reset)");
     }
+    // Nothing from before the jump (a plan in progress, times now in the future) carries over.
+    makeSupervisor();
   }
 
   void logEvents() {
@@ -626,8 +662,13 @@ class NavNode {
     s.header.frame_id = global_.params.global_frame;
     s.state = nav::toString(supervisor_->state());
     s.recovery = supervisor_->recovery();
-    s.reason =
-        supervisor_->state() == nav::NavState::kAborted ? supervisor_->reason() : last_refusal_;
+    if (supervisor_->state() == nav::NavState::kAborted) {
+      s.reason = supervisor_->reason();
+    } else if (!s.recovery.empty()) {
+      s.reason = supervisor_->recoveryReason();
+    } else {
+      s.reason = last_refusal_;
+    }
     s.goal.x = supervisor_->goal().x;
     s.goal.y = supervisor_->goal().y;
     s.goal.theta = supervisor_->goal().yaw;
@@ -735,7 +776,8 @@ class NavNode {
   MoveBaseServer server_;
   nav::NavNodeParams params_;
   nav::Footprint footprint_;
-  std::unique_ptr<nav::GlobalPlanner> planner_;
+  std::unique_ptr<nav::GlobalPlanner> planner_;  ///< the supervisor's (its planner thread's)
+  std::unique_ptr<nav::GlobalPlanner> service_planner_;  ///< make_plan's
   std::unique_ptr<nav::LocalController> controller_;
   std::unique_ptr<nav::Supervisor> supervisor_;
   whereami::map::OccupancyGrid map_;
@@ -762,6 +804,12 @@ class NavNode {
   ros::Publisher cmd_pub_, plan_pub_, local_plan_pub_, status_pub_, action_goal_pub_;
   ros::ServiceServer make_plan_srv_, clear_srv_;
   ros::Timer timer_;
+  /// Held by the spin thread while it changes the global costmap or the robot's pose, and by
+  /// make_plan while it copies them.
+  std::mutex snapshot_mutex_;
+  ros::NodeHandle plan_nh_{"~"};
+  ros::CallbackQueue plan_queue_;
+  std::unique_ptr<ros::AsyncSpinner> plan_spinner_;
 };
 
 }  // namespace

@@ -7,7 +7,17 @@
 //
 // A pose is valid when the footprint's outline there crosses no lethal (or, unless
 // allow_unknown, unknown) cell and the centre's cell costs less than lethal_cost (253: the
-// centre stays out of inscribed cells, as A*'s).
+// centre stays out of inscribed cells, as A*'s). The shortest such path grazes every corner it
+// turns round, a cell off, where the localiser's error or a controller cutting the corner
+// (regulated pure pursuit) meets the wall. So where there is room the plan is roomy: its
+// poses also keep the centre narrowDistance (planner.hpp: where the robot can still turn on the
+// spot) from every lethal or unknown cell, but within that distance and two cells of the start
+// and the goal (A* penalises the same cells). There is room when a search of the grid finds a
+// roomy way at most half as long again as the plain one (and a metre); through a gap narrower
+// than twice that distance, or round a long detour, the plain rule applies, and so it does from
+// half the budget on for a planner that has found no roomy path by then (a large map: the
+// states it has stay valid). The distance transform and the grid searches this takes come out
+// of the budget: ~3 ms on the arena, ~100 ms on 1600 x 1200 cells.
 //  - "se2": the robot turns on the spot, so a motion between two poses is "turn to face the
 //    second, drive straight, turn to its heading"; it is checked pose by pose, no point of the
 //    footprint moving more than a cell between two (setStateValidityCheckingResolution), and at
@@ -22,7 +32,8 @@
 // PRM* uses its roadmap's edges either way, so with "se2" and "dubins" its motions are checked
 // both ways. A clear straight (or single-curve) motion to the goal is returned without sampling;
 // otherwise the planners refine their path until the budget ends (with simplify, until 80 % of
-// it once they have one, the simplifier taking the rest), so a plan takes time_budget.
+// it once they have one, the simplifier taking the rest; PRM*, which does not report a path
+// before it stops, to the end), so a plan takes most of time_budget.
 // Where a robot that turns on the spot cannot turn (facing an obstacle just ahead, in a slot),
 // it plans from the first pose straight ahead where it can, and to the last one straight behind
 // the goal, and drives the rest. A goal in an obstacle moves to the nearest valid pose within

@@ -16,10 +16,21 @@
 // can open a wall. A bump (the bumper layer marks what was touched) backs the robot off and
 // replans, outside the recovery sequence. Progress is ON by default, unlike move_base's
 // oscillation check: a robot never sits stuck in silence.
+//
+// Planning runs through an AsyncPlanner: in the node, in a thread of its own (as move_base's
+// planner thread), so a planner that takes its time (OMPL's budget) never holds up the control
+// cycle. The cycle hands it a copy of the global costmap and takes the plan when it is ready;
+// meanwhile the robot follows the plan it has, or stands still in `planning` when it has none.
 #pragma once
 
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "whereami/geometry/pose2.hpp"
@@ -74,19 +85,67 @@ struct CycleOutput {
   bool driving = false;  ///< a goal is active (send cmd; when false, send zero once)
 };
 
+/// A global planner run in a thread of its own, or (`threaded` false) in the caller's, where
+/// request() plans before it returns (closed loops that must repeat exactly). A request carries
+/// its own copy of the costmap and footprint, so they may change while it is planned. A new
+/// request, cancel() and shutdown() stop the plan in progress (through the planner's cancel
+/// checker) and drop its result: only the newest request's result is ever handed out.
+class AsyncPlanner {
+ public:
+  struct Request {
+    std::shared_ptr<const Costmap> costmap;
+    Footprint footprint;
+    geometry::Pose2 start, goal;
+  };
+
+  /// `planner` is the caller's and must outlive this.
+  AsyncPlanner(GlobalPlanner* planner, bool threaded);
+  ~AsyncPlanner();  ///< shutdown()
+  AsyncPlanner(const AsyncPlanner&) = delete;
+  AsyncPlanner& operator=(const AsyncPlanner&) = delete;
+
+  void request(Request request);
+  void cancel();
+  /// The newest request's result, once: false while it is being planned (after waiting up to
+  /// `wait` s for it), and when there is none.
+  bool take(PlanResult* result, double wait = 0.0);
+  /// The newest request is still being planned.
+  bool planning() const;
+  /// Stop the plan in progress and join the thread (when it returns, the planner is not in
+  /// use); a request after it is answered at once, without a plan.
+  void shutdown();
+  bool threaded() const { return threaded_; }
+
+ private:
+  void run();
+  bool planningLocked() const;
+
+  GlobalPlanner* planner_;
+  const bool threaded_;
+  mutable std::mutex mutex_;
+  std::condition_variable wake_, done_;
+  std::optional<Request> pending_;    ///< guarded by mutex_
+  std::optional<PlanResult> result_;  ///< guarded by mutex_
+  std::uint64_t running_ = 0;         ///< the generation being planned (0: none), mutex_
+  std::atomic<std::uint64_t> generation_{0};
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
 class Supervisor {
  public:
   /// The costmaps, planner and controller are the caller's and must outlive the supervisor.
   /// `static_costmap` is the map alone, inflated: the reachability check of a goal.
+  /// `plan_in_thread`: plan in a thread of the supervisor's own (the node), not in step().
   Supervisor(const SupervisorParams& params, GlobalPlanner* planner, LocalController* controller,
              LayeredCostmap* global_costmap, LayeredCostmap* local_costmap,
-             const Costmap* static_costmap);
+             const Costmap* static_costmap, bool plan_in_thread = false);
 
   /// Validate and take a new goal (global frame), pre-empting any active one. False (and
   /// `why`) when it is refused: non-finite, outside the map, in an obstacle beyond
   /// default_tolerance. The previous goal, if any, ends as pre-empted.
   bool setGoal(const geometry::Pose2& goal, double now, std::string* why);
-  /// Stop and forget the goal (a cancel).
+  /// Stop and forget the goal (a cancel); a plan in progress is dropped.
   void cancel();
   /// The robot touched something at `contact_in_base` (base frame) at `now`.
   void onContact(const Point2& contact_in_base, double now);
@@ -102,6 +161,7 @@ class Supervisor {
   }
   const std::string& reason() const { return reason_; }  ///< the last abort's (or failure's)
   std::string recovery() const;                          ///< the running recovery ("" none)
+  std::string recoveryReason() const;                    ///< why it started ("" none)
   const Path& plan() const { return plan_; }             ///< global frame
   const Path& localPlan() const { return local_plan_; }  ///< local frame
   const geometry::Pose2& goal() const { return goal_; }
@@ -110,18 +170,23 @@ class Supervisor {
   /// Messages for the log since the last call (state changes, recoveries, aborts).
   std::vector<std::string> takeEvents();
   const SupervisorParams& params() const { return params_; }
+  /// A plan has been requested and not yet come back.
+  bool planPending() const { return plan_pending_; }
 
  private:
+  enum class PlanUpdate { kNone, kNew, kFailed };
   void event(const std::string& text) { events_.push_back(text); }
   void abort(const std::string& why);
   void startRecovery(const std::string& why, const CycleInput& in);
   bool runRecovery(const CycleInput& in, Twist2* cmd);  ///< true while it goes on
-  bool tryPlan(const CycleInput& in);
+  void requestPlan(const CycleInput& in);
+  /// Take the planner's answer if it has come (waiting up to `wait` s for it).
+  PlanUpdate takePlan(const CycleInput& in, double wait);
+  void dropPlanRequest();
   bool goalReachableInMap(const geometry::Pose2& from, std::string* why);
   void resetProgress(const CycleInput& in);
 
   SupervisorParams params_;
-  GlobalPlanner* planner_;
   LocalController* controller_;
   LayeredCostmap* global_;
   LayeredCostmap* local_;
@@ -135,6 +200,7 @@ class Supervisor {
   std::size_t plan_index_ = 0;  ///< where along plan_ the robot was last cycle
   double goal_time_ = 0.0, last_plan_ok_ = 0.0, last_plan_try_ = -1e9, last_control_ok_ = 0.0;
   bool replan_now_ = true;
+  bool plan_pending_ = false;
   bool reachable_checked_ = false;
   // progress
   geometry::Pose2 progress_pose_;
@@ -152,6 +218,7 @@ class Supervisor {
   int recoveries_run_ = 0, bumps_ = 0;
   double last_bump_ = -1e9;
   std::vector<std::string> events_;
+  AsyncPlanner planning_;  ///< last: its thread is joined before anything else goes
 };
 
 }  // namespace whereami::nav

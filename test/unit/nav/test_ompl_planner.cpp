@@ -1,7 +1,8 @@
 // The `ompl` planner on hand-built, inflated costmaps: paths whose every pose keeps the footprint
-// off lethal cells, each planner and motion model, goals and starts in obstacles, closed rooms,
-// cancellation. OMPL is seeded (the default seed 1) but stops on the clock, so the queries are
-// ones any run solves well within its budget; nothing asserts on time.
+// off lethal cells, room to turn kept where there is room, each planner and motion model, goals
+// and starts in obstacles, closed rooms, cancellation. OMPL is seeded (the default seed 1) but
+// stops on the clock, so the queries are ones any run solves well within its budget; nothing
+// asserts on time.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -188,6 +189,78 @@ TEST(OmplPlanner, CorridorOffCentreFootprint) {
     nav::OmplPlanner planner(quick(name));
     const Pose2 start{1.0, 1.0, M_PI}, goal{5.0, 0.8, 0.0};
     expectClearPath(planner.plan(c, fp, start, goal), c, fp, start, goal);
+  }
+}
+
+// Where there is room, the path keeps the robot's centre narrowDistance from every lethal cell
+// (it can turn on the spot anywhere along it, and a controller cutting a corner stays clear),
+// but for the start's and the goal's surroundings: round the box, where the plain rule would
+// let the off-centre robot's outline graze it. Where there is no such room (the corridor's gap
+// is narrower than that) it squeezes through all the same.
+TEST(OmplPlanner, KeepsRoomToTurnWhereThereIsRoom) {
+  const nav::Footprint fp = offCentre();
+  const double room = nav::narrowDistance(fp, kRes);
+  const double relaxed = room + 2.0 * kRes;
+  const double half_gap = 0.5 * (2.95 - 2.1);  // the corridor's, between lethal cells' centres
+  ASSERT_LT(half_gap, room);
+  for (const bool gap : {false, true}) {
+    SCOPED_TRACE(gap ? "through the corridor's gap" : "round the box");
+    const nav::Costmap c = gap ? corridorMap(fp) : roomWithBox(fp);
+    const Pose2 start = gap ? Pose2{1.0, 1.0, 0.0} : Pose2{-1.3, 0.0, 0.0};
+    const Pose2 goal = gap ? Pose2{5.0, 1.0, -M_PI / 2} : Pose2{1.3, 0.1, 0.0};
+    nav::OmplPlanner planner(quick());
+    const nav::PlanResult r = planner.plan(c, fp, start, goal);
+    expectClearPath(r, c, fp, start, goal);
+    double nearest = INFINITY;  // from a path pose away from the ends to a lethal cell
+    for (const Pose2& p : r.path) {
+      if (std::hypot(p.x - start.x, p.y - start.y) <= relaxed ||
+          std::hypot(p.x - goal.x, p.y - goal.y) <= relaxed) {
+        continue;
+      }
+      for (int y = 0; y < c.height(); ++y) {
+        for (int x = 0; x < c.width(); ++x) {
+          if (c.at(x, y) < nav::kLethal) continue;
+          double cx, cy;
+          c.cellCentre(x, y, &cx, &cy);
+          nearest = std::min(nearest, std::hypot(cx - p.x, cy - p.y));
+        }
+      }
+    }
+    if (gap) {
+      EXPECT_LT(nearest, room);
+    } else {
+      EXPECT_GE(nearest, room - 0.5 * std::sqrt(2.0) * kRes);  // the centre's cell is roomy
+    }
+  }
+}
+
+// A wall across a 10 x 4 m room with a narrow door (0.6 m) low down and a wide one (0.95 m) at
+// the top: from far either side the roomy way through the wide door is little longer, and taken;
+// from just either side of the narrow door it is more than half as long again, and the plain
+// rule takes the robot through the narrow one.
+TEST(OmplPlanner, ARoomyWayOnlyWhenItIsNotMuchLonger) {
+  const nav::Footprint fp = rectangle();
+  nav::Costmap c(200, 80, kRes, 0.0, 0.0);
+  wall(c, 0.0, 0.0, 10.0, 0.05);
+  wall(c, 0.0, 3.95, 10.0, 4.0);
+  wall(c, 0.0, 0.0, 0.05, 4.0);
+  wall(c, 9.95, 0.0, 10.0, 4.0);
+  wall(c, 4.9, 0.0, 5.1, 0.7);
+  wall(c, 4.9, 1.3, 5.1, 3.0);
+  inflateFor(c, fp);
+  for (const bool far : {true, false}) {
+    SCOPED_TRACE(far ? "from far" : "from near the narrow door");
+    nav::OmplPlanner planner(quick());
+    const Pose2 start{far ? 1.0 : 4.0, 1.0, 0.0}, goal{far ? 9.0 : 6.0, 1.0, 0.0};
+    const nav::PlanResult r = planner.plan(c, fp, start, goal);
+    expectClearPath(r, c, fp, start, goal);
+    double top = 0.0;
+    for (const auto& p : r.path) top = std::max(top, p.y);
+    if (far) {
+      EXPECT_GT(top, 3.0);
+    } else {
+      EXPECT_LT(top, 1.5);
+    }
   }
 }
 

@@ -2,11 +2,17 @@
 // on hand-built maps: a goal reached; goals refused (non-finite, outside, in a wall); a closed
 // room aborted at once; a robot boxed in runs its recoveries in order, then aborts with the
 // reason; no progress triggers a recovery; pre-emption, cancel; no pose aborts after the
-// timeout; a bump backs off and replans.
+// timeout; a bump backs off and replans. Planning in a thread of its own (AsyncPlanner), with
+// a planner that takes half a second: the control step never waits for it, a stale result
+// (the goal changed, or was cancelled) is dropped, a planner that never answers ends in a
+// recovery with the reason, and shutting down while it plans joins its thread.
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <memory>
+#include <thread>
 
 #include "whereami/nav/astar.hpp"
 #include "whereami/nav/dwa.hpp"
@@ -29,10 +35,12 @@ OccupancyGrid roomMap(bool closed = false) {
   return m;
 }
 
-/// Everything the node would own, and a perfect robot (odom == map).
+/// Everything the node would own, and a perfect robot (odom == map). `planner`: A* unless
+/// given; `threaded`: the supervisor plans in a thread of its own, as in the node.
 struct Rig {
   explicit Rig(const OccupancyGrid& map, nav::SupervisorParams sp = {},
-               nav::LocalController* ctrl = nullptr) {
+               nav::LocalController* ctrl = nullptr, nav::GlobalPlanner* planner = nullptr,
+               bool threaded = false) {
     nav::InflationParams inf{0.3, 10.0};
     global = std::make_unique<nav::LayeredCostmap>(
         nav::Costmap(map.width(), map.height(), map.resolution(), 0.0, 0.0), inf, kBox, false);
@@ -49,8 +57,8 @@ struct Rig {
     nav::inflate(static_map, nav::inscribedRadius(kBox), inf);
     global->update(0.0);
     dwa = std::make_unique<nav::DwaController>(nav::DwaParams{});
-    sup = std::make_unique<nav::Supervisor>(sp, &astar, ctrl ? ctrl : dwa.get(), global.get(),
-                                            local.get(), &static_map);
+    sup = std::make_unique<nav::Supervisor>(sp, planner ? planner : &astar, ctrl ? ctrl : dwa.get(),
+                                            global.get(), local.get(), &static_map, threaded);
   }
 
   /// One cycle: costmaps, the supervisor, the robot moves by the command.
@@ -263,4 +271,238 @@ TEST(Supervisor, ABumpBacksOffThenGoesOn) {
   ASSERT_TRUE(rig.runUntilDone(120.0)) << rig.eventLog();
   EXPECT_EQ(rig.sup->state(), nav::NavState::kSucceeded) << rig.sup->reason();
   EXPECT_EQ(rig.sup->bumps(), 1);
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double secondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+/// A planner that takes `seconds` of wall time (polling the cancel checker every millisecond,
+/// unless `heeds_cancel` is false), then answers as `inner` does (a straight line when null).
+class SlowPlanner : public nav::GlobalPlanner {
+ public:
+  explicit SlowPlanner(double seconds, nav::GlobalPlanner* inner = nullptr,
+                       bool heeds_cancel = true)
+      : seconds_(seconds), inner_(inner), heeds_cancel_(heeds_cancel) {}
+  const char* name() const override { return "slow"; }
+  nav::PlanResult plan(const nav::Costmap& costmap, const nav::Footprint& footprint,
+                       const Pose2& start, const Pose2& goal,
+                       const nav::CancelChecker& cancel) override {
+    ++calls;
+    const Clock::time_point t0 = Clock::now();
+    while (secondsSince(t0) < seconds_) {
+      if (heeds_cancel_ && cancel && cancel()) {
+        ++cancelled;
+        nav::PlanResult r;
+        r.reason = "cancelled";
+        return r;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    ++finished;
+    if (inner_) return inner_->plan(costmap, footprint, start, goal, cancel);
+    nav::PlanResult r;
+    r.ok = true;
+    r.path = {start, goal};
+    r.goal_used = goal;
+    return r;
+  }
+  std::atomic<int> calls{0}, cancelled{0}, finished{0};
+
+ private:
+  double seconds_;
+  nav::GlobalPlanner* inner_;
+  bool heeds_cancel_;
+};
+
+nav::AsyncPlanner::Request request(double goal_x) {
+  nav::AsyncPlanner::Request r;
+  r.costmap = std::make_shared<const nav::Costmap>(40, 40, 0.05, 0.0, 0.0);
+  r.footprint = kBox;
+  r.start = {0.5, 0.5, 0.0};
+  r.goal = {goal_x, 1.0, 0.0};
+  return r;
+}
+
+}  // namespace
+
+TEST(AsyncPlanner, TheResultComesLaterAndOnce) {
+  SlowPlanner slow(0.3);
+  nav::AsyncPlanner planner(&slow, true);
+  const Clock::time_point t0 = Clock::now();
+  planner.request(request(1.5));
+  nav::PlanResult r;
+  EXPECT_FALSE(planner.take(&r));
+  EXPECT_TRUE(planner.planning());
+  EXPECT_LT(secondsSince(t0), 0.05);
+  ASSERT_TRUE(planner.take(&r, 2.0));
+  EXPECT_GE(secondsSince(t0), 0.3);
+  EXPECT_TRUE(r.ok) << r.reason;
+  EXPECT_NEAR(r.path.back().x, 1.5, 1e-12);
+  EXPECT_FALSE(planner.planning());
+  EXPECT_FALSE(planner.take(&r, 0.1));
+}
+
+TEST(AsyncPlanner, ANewRequestCancelsTheOldAndOnlyItsResultComes) {
+  SlowPlanner slow(0.3);
+  nav::AsyncPlanner planner(&slow, true);
+  planner.request(request(1.5));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  planner.request(request(1.8));
+  nav::PlanResult r;
+  ASSERT_TRUE(planner.take(&r, 2.0));
+  EXPECT_NEAR(r.path.back().x, 1.8, 1e-12);
+  EXPECT_FALSE(planner.take(&r, 0.5));
+  EXPECT_EQ(slow.calls, 2);
+  EXPECT_EQ(slow.cancelled, 1);
+}
+
+TEST(AsyncPlanner, CancelDropsTheResult) {
+  SlowPlanner slow(0.2, nullptr, false);  // finishes its plan regardless
+  nav::AsyncPlanner planner(&slow, true);
+  planner.request(request(1.5));
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  planner.cancel();
+  EXPECT_FALSE(planner.planning());
+  nav::PlanResult r;
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_EQ(slow.finished, 1);
+  EXPECT_FALSE(planner.take(&r));
+}
+
+TEST(AsyncPlanner, ShutdownWhilePlanningJoins) {
+  {
+    SlowPlanner slow(5.0);
+    auto planner = std::make_unique<nav::AsyncPlanner>(&slow, true);
+    planner->request(request(1.5));
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    const Clock::time_point t0 = Clock::now();
+    planner.reset();
+    EXPECT_LT(secondsSince(t0), 0.2);  // the plan was cancelled, not waited for
+    EXPECT_EQ(slow.cancelled, 1);
+  }
+  // A planner that does not heed the cancel is waited for: when shutdown() returns, the
+  // planner is no longer in use.
+  SlowPlanner stubborn(0.3, nullptr, false);
+  nav::AsyncPlanner planner(&stubborn, true);
+  planner.request(request(1.5));
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  planner.shutdown();
+  EXPECT_EQ(stubborn.finished, 1);
+  nav::PlanResult r;
+  EXPECT_FALSE(planner.take(&r));
+  planner.request(request(1.5));  // after shutdown: answered at once, without a plan
+  ASSERT_TRUE(planner.take(&r));
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(stubborn.calls, 1);
+}
+
+TEST(AsyncPlanner, InTheCallersThreadRequestPlans) {
+  SlowPlanner slow(0.0);
+  nav::AsyncPlanner planner(&slow, false);
+  planner.request(request(1.5));
+  EXPECT_FALSE(planner.planning());
+  nav::PlanResult r;
+  ASSERT_TRUE(planner.take(&r));
+  EXPECT_TRUE(r.ok);
+  EXPECT_FALSE(planner.take(&r));
+}
+
+TEST(Supervisor, TheControlStepNeverWaitsForASlowPlanner) {
+  nav::AStarPlanner astar;
+  SlowPlanner slow(0.5, &astar);
+  Rig rig(roomMap(), {}, nullptr, &slow, true);
+  std::string why;
+  ASSERT_TRUE(rig.sup->setGoal({2.5, 1.0, 0.0}, 0.0, &why)) << why;
+  // Planning: the robot stands still, each step returns at once.
+  double slowest = 0.0;
+  const Clock::time_point t0 = Clock::now();
+  while (rig.sup->state() == nav::NavState::kPlanning && secondsSince(t0) < 5.0) {
+    const Clock::time_point s0 = Clock::now();
+    const nav::CycleOutput out = rig.step();
+    slowest = std::max(slowest, secondsSince(s0));
+    if (rig.sup->state() == nav::NavState::kPlanning) {
+      EXPECT_TRUE(out.driving);
+      EXPECT_EQ(out.cmd.v, 0.0);
+      EXPECT_EQ(out.cmd.w, 0.0);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_EQ(rig.sup->state(), nav::NavState::kControlling) << rig.eventLog();
+  EXPECT_GE(secondsSince(t0), 0.5);
+  // Replanning (planner_frequency 1 Hz): the robot drives on the plan it has meanwhile.
+  int driven_while_replanning = 0;
+  for (int i = 0; i < 40 && rig.sup->active(); ++i) {
+    const Clock::time_point s0 = Clock::now();
+    const nav::CycleOutput out = rig.step();
+    slowest = std::max(slowest, secondsSince(s0));
+    if (rig.sup->planPending() && std::fabs(out.cmd.v) > 0.01) ++driven_while_replanning;
+  }
+  EXPECT_GT(driven_while_replanning, 5);
+  EXPECT_LT(slowest, 0.1) << "a control step waited for the planner";
+  ASSERT_TRUE(rig.runUntilDone(120.0)) << rig.eventLog();
+  EXPECT_EQ(rig.sup->state(), nav::NavState::kSucceeded) << rig.sup->reason() << rig.eventLog();
+}
+
+TEST(Supervisor, APlanForAGoalNoLongerWantedIsDropped) {
+  nav::AStarPlanner astar;
+  SlowPlanner slow(0.3, &astar);
+  Rig rig(roomMap(), {}, nullptr, &slow, true);
+  std::string why;
+  ASSERT_TRUE(rig.sup->setGoal({2.5, 3.0, 0.0}, 0.0, &why)) << why;
+  rig.step();
+  ASSERT_TRUE(rig.sup->planPending());
+  // Pre-empted while planning: only the new goal's plan is taken.
+  ASSERT_TRUE(rig.sup->setGoal({1.0, 3.0, 0.0}, rig.t, &why)) << why;
+  const Clock::time_point t0 = Clock::now();
+  while (rig.sup->state() == nav::NavState::kPlanning && secondsSince(t0) < 5.0) {
+    rig.step();
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_EQ(rig.sup->state(), nav::NavState::kControlling) << rig.eventLog();
+  ASSERT_FALSE(rig.sup->plan().empty());
+  EXPECT_NEAR(rig.sup->plan().back().x, 1.0, 1e-9);
+  EXPECT_NEAR(rig.sup->plan().back().y, 3.0, 1e-9);
+  EXPECT_EQ(slow.calls, 2);
+  EXPECT_EQ(slow.cancelled, 1);
+  // Cancelled while planning: the plan that comes is not taken, the robot stays.
+  ASSERT_TRUE(rig.sup->setGoal({2.5, 3.0, 0.0}, rig.t, &why)) << why;
+  rig.step();
+  ASSERT_TRUE(rig.sup->planPending());
+  rig.sup->cancel();
+  EXPECT_FALSE(rig.sup->planPending());
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  const nav::CycleOutput out = rig.step();
+  EXPECT_EQ(rig.sup->state(), nav::NavState::kIdle);
+  EXPECT_FALSE(out.driving);
+  EXPECT_TRUE(rig.sup->plan().empty());
+}
+
+TEST(Supervisor, APlannerThatNeverAnswersEndsInARecoveryWithTheReason) {
+  SlowPlanner never(60.0);
+  Rig rig(roomMap(), {}, nullptr, &never, true);
+  std::string why;
+  ASSERT_TRUE(rig.sup->setGoal({2.5, 1.0, 0.0}, 0.0, &why)) << why;
+  // 6 s of the robot's time, at once: past planner_patience.
+  std::string reason;
+  for (int i = 0; i < 60; ++i) {
+    rig.step();
+    if (reason.empty()) reason = rig.sup->recoveryReason();
+  }
+  EXPECT_NE(reason.find("no plan: the planner has not answered for 5."), std::string::npos)
+      << reason;
+  EXPECT_NE(rig.eventLog().find("recovery clear_costmaps: no plan"), std::string::npos)
+      << rig.eventLog();
+  // The clearing done, it asks again (the first request dropped).
+  EXPECT_EQ(rig.sup->recoveriesRun(), 1);
+  EXPECT_EQ(rig.sup->state(), nav::NavState::kPlanning);
+  EXPECT_TRUE(rig.sup->planPending());
+  const Clock::time_point t0 = Clock::now();
+  rig.sup.reset();  // shutting down while it plans: the thread is joined at once
+  EXPECT_LT(secondsSince(t0), 0.2);
+  EXPECT_EQ(never.finished, 0);
 }
