@@ -2,11 +2,18 @@
 // on hand-built maps: a goal reached; goals refused (non-finite, outside, in a wall); a closed
 // room aborted at once; a robot boxed in runs its recoveries in order, then aborts with the
 // reason; no progress triggers a recovery; pre-emption, cancel; no pose aborts after the
-// timeout; a bump backs off and replans.
+// timeout; a bump backs off and replans. Planning in a thread of its own (AsyncPlanner), with
+// a planner that takes half a second: the control step never waits for it, a stale result
+// (the goal changed, or was cancelled) is dropped, a planner that never answers ends in a
+// recovery with the reason, and shutting down while it plans joins its thread.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <future>
 #include <memory>
+#include <mutex>
 
 #include "whereami/nav/astar.hpp"
 #include "whereami/nav/dwa.hpp"
@@ -29,10 +36,12 @@ OccupancyGrid roomMap(bool closed = false) {
   return m;
 }
 
-/// Everything the node would own, and a perfect robot (odom == map).
+/// Everything the node would own, and a perfect robot (odom == map). `planner`: A* unless
+/// given; `threaded`: the supervisor plans in a thread of its own, as in the node.
 struct Rig {
   explicit Rig(const OccupancyGrid& map, nav::SupervisorParams sp = {},
-               nav::LocalController* ctrl = nullptr) {
+               nav::LocalController* ctrl = nullptr, nav::GlobalPlanner* planner = nullptr,
+               bool threaded = false) {
     nav::InflationParams inf{0.3, 10.0};
     global = std::make_unique<nav::LayeredCostmap>(
         nav::Costmap(map.width(), map.height(), map.resolution(), 0.0, 0.0), inf, kBox, false);
@@ -49,8 +58,8 @@ struct Rig {
     nav::inflate(static_map, nav::inscribedRadius(kBox), inf);
     global->update(0.0);
     dwa = std::make_unique<nav::DwaController>(nav::DwaParams{});
-    sup = std::make_unique<nav::Supervisor>(sp, &astar, ctrl ? ctrl : dwa.get(), global.get(),
-                                            local.get(), &static_map);
+    sup = std::make_unique<nav::Supervisor>(sp, planner ? planner : &astar, ctrl ? ctrl : dwa.get(),
+                                            global.get(), local.get(), &static_map, threaded);
   }
 
   /// One cycle: costmaps, the supervisor, the robot moves by the command.
@@ -293,4 +302,278 @@ TEST(Supervisor, GoalDeclaredOnlyAtRestWithinTheHeadingTolerance) {
               rig.sup->params().tolerance.xy_goal_tolerance)
         << "lag " << lag;
   }
+}
+
+namespace {
+
+/// A planner that holds every plan until the test opens its gate (or, when it heeds the
+/// cancel checker, until the plan is cancelled), then answers as `inner` does (a straight line
+/// when null). Tests wait on its counters, never on the clock.
+class GatedPlanner : public nav::GlobalPlanner {
+ public:
+  explicit GatedPlanner(nav::GlobalPlanner* inner = nullptr, bool heeds_cancel = true)
+      : inner_(inner), heeds_cancel_(heeds_cancel) {}
+  const char* name() const override { return "gated"; }
+  nav::PlanResult plan(const nav::Costmap& costmap, const nav::Footprint& footprint,
+                       const Pose2& start, const Pose2& goal,
+                       const nav::CancelChecker& cancel) override {
+    std::unique_lock<std::mutex> lock(mutex_);
+    ++calls_;
+    changed_.notify_all();
+    while (!open_) {
+      if (heeds_cancel_ && cancel && cancel()) {
+        ++cancelled_;
+        changed_.notify_all();
+        nav::PlanResult r;
+        r.reason = "cancelled";
+        return r;
+      }
+      changed_.wait_for(lock, std::chrono::milliseconds(1));  // to poll the cancel checker
+    }
+    ++finished_;
+    changed_.notify_all();
+    lock.unlock();
+    if (inner_) return inner_->plan(costmap, footprint, start, goal, cancel);
+    nav::PlanResult r;
+    r.ok = true;
+    r.path = {start, goal};
+    r.goal_used = goal;
+    return r;
+  }
+  void setOpen(bool open) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    open_ = open;
+    changed_.notify_all();
+  }
+  /// Wait until calls, cancellations and finished plans reach at least these counts; false if
+  /// they did not within 30 s (a hung planner thread).
+  bool waitFor(int calls, int cancelled = 0, int finished = 0) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    return changed_.wait_for(lock, std::chrono::seconds(30), [&] {
+      return calls_ >= calls && cancelled_ >= cancelled && finished_ >= finished;
+    });
+  }
+  int calls() const { return get(calls_); }
+  int cancelled() const { return get(cancelled_); }
+  int finished() const { return get(finished_); }
+
+ private:
+  int get(const int& counter) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return counter;
+  }
+  nav::GlobalPlanner* inner_;
+  bool heeds_cancel_;
+  mutable std::mutex mutex_;
+  std::condition_variable changed_;
+  bool open_ = false;
+  int calls_ = 0, cancelled_ = 0, finished_ = 0;
+};
+
+nav::AsyncPlanner::Request request(double goal_x) {
+  nav::AsyncPlanner::Request r;
+  r.costmap = std::make_shared<const nav::Costmap>(40, 40, 0.05, 0.0, 0.0);
+  r.footprint = kBox;
+  r.start = {0.5, 0.5, 0.0};
+  r.goal = {goal_x, 1.0, 0.0};
+  return r;
+}
+
+/// Cycle the supervisor, the robot's clock stopped (so no patience runs out meanwhile), until
+/// it leaves `state`: a plan made in the planner's thread is taken at the first cycle after it
+/// is handed in. At most 30 s of wall time (a hung planner thread).
+void stepWhile(Rig* rig, nav::NavState state) {
+  const double dt = rig->dt;
+  rig->dt = 0.0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (rig->sup->state() == state && std::chrono::steady_clock::now() < deadline) rig->step();
+  rig->dt = dt;
+}
+
+}  // namespace
+
+TEST(AsyncPlanner, TheResultComesLaterAndOnce) {
+  GatedPlanner gated;
+  nav::AsyncPlanner planner(&gated, true);
+  planner.request(request(1.5));
+  ASSERT_TRUE(gated.waitFor(1));
+  nav::PlanResult r;
+  EXPECT_FALSE(planner.take(&r));  // held at the gate: not yet
+  EXPECT_TRUE(planner.planning());
+  gated.setOpen(true);
+  ASSERT_TRUE(planner.take(&r, 30.0));
+  EXPECT_TRUE(r.ok) << r.reason;
+  EXPECT_NEAR(r.path.back().x, 1.5, 1e-12);
+  EXPECT_FALSE(planner.planning());
+  EXPECT_FALSE(planner.take(&r, 30.0));  // once only (and nothing pending: no wait)
+}
+
+TEST(AsyncPlanner, ANewRequestCancelsTheOldAndOnlyItsResultComes) {
+  GatedPlanner gated;
+  nav::AsyncPlanner planner(&gated, true);
+  planner.request(request(1.5));
+  ASSERT_TRUE(gated.waitFor(1));
+  planner.request(request(1.8));
+  ASSERT_TRUE(gated.waitFor(2, 1));  // the first cancelled, the second being planned
+  gated.setOpen(true);
+  nav::PlanResult r;
+  ASSERT_TRUE(planner.take(&r, 30.0));
+  EXPECT_NEAR(r.path.back().x, 1.8, 1e-12);
+  EXPECT_FALSE(planner.take(&r, 30.0));
+  EXPECT_EQ(gated.calls(), 2);
+  EXPECT_EQ(gated.cancelled(), 1);
+}
+
+TEST(AsyncPlanner, CancelDropsTheResult) {
+  GatedPlanner stubborn(nullptr, false);  // finishes its plan regardless
+  nav::AsyncPlanner planner(&stubborn, true);
+  planner.request(request(1.5));
+  ASSERT_TRUE(stubborn.waitFor(1));
+  planner.cancel();
+  EXPECT_FALSE(planner.planning());
+  stubborn.setOpen(true);
+  ASSERT_TRUE(stubborn.waitFor(1, 0, 1));
+  planner.shutdown();  // the thread has handed in (and dropped) what it made
+  nav::PlanResult r;
+  EXPECT_FALSE(planner.take(&r));
+}
+
+TEST(AsyncPlanner, ShutdownWhilePlanningCancelsOrWaits) {
+  {
+    GatedPlanner gated;  // never opened: only the cancel ends its plan
+    auto planner = std::make_unique<nav::AsyncPlanner>(&gated, true);
+    planner->request(request(1.5));
+    ASSERT_TRUE(gated.waitFor(1));
+    planner.reset();  // returns only once the plan was cancelled and the thread joined
+    EXPECT_EQ(gated.cancelled(), 1);
+    EXPECT_EQ(gated.finished(), 0);
+  }
+  // A planner that does not heed the cancel is waited for: when shutdown() returns, the
+  // planner is no longer in use.
+  GatedPlanner stubborn(nullptr, false);
+  nav::AsyncPlanner planner(&stubborn, true);
+  planner.request(request(1.5));
+  ASSERT_TRUE(stubborn.waitFor(1));
+  std::future<void> done = std::async(std::launch::async, [&] { planner.shutdown(); });
+  // Held at the gate, the plan cannot end, so neither can shutdown (a loaded machine can only
+  // make this wait longer, never shorter).
+  EXPECT_EQ(done.wait_for(std::chrono::milliseconds(50)), std::future_status::timeout);
+  stubborn.setOpen(true);
+  done.get();
+  EXPECT_EQ(stubborn.finished(), 1);
+  nav::PlanResult r;
+  EXPECT_FALSE(planner.take(&r));
+  planner.request(request(1.5));  // after shutdown: answered at once, without a plan
+  ASSERT_TRUE(planner.take(&r));
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(stubborn.calls(), 1);
+}
+
+TEST(AsyncPlanner, InTheCallersThreadRequestPlans) {
+  GatedPlanner gated;
+  gated.setOpen(true);
+  nav::AsyncPlanner planner(&gated, false);
+  planner.request(request(1.5));
+  EXPECT_EQ(gated.finished(), 1);  // planned before request() returned
+  EXPECT_FALSE(planner.planning());
+  nav::PlanResult r;
+  ASSERT_TRUE(planner.take(&r));
+  EXPECT_TRUE(r.ok);
+  EXPECT_FALSE(planner.take(&r));
+}
+
+// The control cycle goes on while the planner is held: it stands still without a plan, and
+// drives on the plan it has while a new one is being made. (A step that waited for the plan
+// would never return here.)
+TEST(Supervisor, TheControlStepNeverWaitsForThePlanner) {
+  nav::AStarPlanner astar;
+  GatedPlanner gated(&astar);
+  Rig rig(roomMap(), {}, nullptr, &gated, true);
+  std::string why;
+  ASSERT_TRUE(rig.sup->setGoal({2.5, 1.0, 0.0}, 0.0, &why)) << why;
+  for (int i = 0; i < 10; ++i) {
+    const nav::CycleOutput out = rig.step();
+    ASSERT_EQ(rig.sup->state(), nav::NavState::kPlanning) << rig.eventLog();
+    EXPECT_TRUE(out.driving);
+    EXPECT_EQ(out.cmd.v, 0.0);
+    EXPECT_EQ(out.cmd.w, 0.0);
+  }
+  gated.setOpen(true);
+  ASSERT_TRUE(gated.waitFor(1, 0, 1));
+  stepWhile(&rig, nav::NavState::kPlanning);
+  ASSERT_EQ(rig.sup->state(), nav::NavState::kControlling) << rig.eventLog();
+  // Replanning (planner_frequency 1 Hz), held at the gate: the robot drives on meanwhile.
+  gated.setOpen(false);
+  int driven_while_replanning = 0;
+  for (int i = 0; i < 40 && rig.sup->active(); ++i) {
+    const nav::CycleOutput out = rig.step();
+    if (rig.sup->planPending() && std::fabs(out.cmd.v) > 0.01) ++driven_while_replanning;
+  }
+  EXPECT_GT(driven_while_replanning, 5);
+  gated.setOpen(true);
+  ASSERT_TRUE(rig.runUntilDone(120.0)) << rig.eventLog();
+  EXPECT_EQ(rig.sup->state(), nav::NavState::kSucceeded) << rig.sup->reason() << rig.eventLog();
+}
+
+TEST(Supervisor, APlanForAGoalNoLongerWantedIsDropped) {
+  nav::AStarPlanner astar;
+  GatedPlanner gated(&astar);
+  Rig rig(roomMap(), {}, nullptr, &gated, true);
+  std::string why;
+  ASSERT_TRUE(rig.sup->setGoal({2.5, 3.0, 0.0}, 0.0, &why)) << why;
+  rig.step();
+  ASSERT_TRUE(rig.sup->planPending());
+  ASSERT_TRUE(gated.waitFor(1));
+  // Pre-empted while planning: only the new goal's plan is taken.
+  ASSERT_TRUE(rig.sup->setGoal({1.0, 3.0, 0.0}, rig.t, &why)) << why;
+  rig.step();
+  ASSERT_TRUE(gated.waitFor(2, 1));
+  gated.setOpen(true);
+  ASSERT_TRUE(gated.waitFor(2, 1, 1));
+  stepWhile(&rig, nav::NavState::kPlanning);
+  ASSERT_EQ(rig.sup->state(), nav::NavState::kControlling) << rig.eventLog();
+  ASSERT_FALSE(rig.sup->plan().empty());
+  EXPECT_NEAR(rig.sup->plan().back().x, 1.0, 1e-9);
+  EXPECT_NEAR(rig.sup->plan().back().y, 3.0, 1e-9);
+  EXPECT_EQ(gated.calls(), 2);
+  EXPECT_EQ(gated.cancelled(), 1);
+  // Cancelled while planning: the plan that comes is not taken, the robot stays.
+  gated.setOpen(false);
+  ASSERT_TRUE(rig.sup->setGoal({2.5, 3.0, 0.0}, rig.t, &why)) << why;
+  const int calls = gated.calls();  // a replan in progress, if any, is cancelled and counted
+  rig.step();
+  ASSERT_TRUE(rig.sup->planPending());
+  ASSERT_TRUE(gated.waitFor(calls + 1));
+  const int cancelled = gated.cancelled();
+  rig.sup->cancel();
+  EXPECT_FALSE(rig.sup->planPending());
+  ASSERT_TRUE(gated.waitFor(calls + 1, cancelled + 1));  // the plan in progress was cancelled
+  const nav::CycleOutput out = rig.step();
+  EXPECT_EQ(rig.sup->state(), nav::NavState::kIdle);
+  EXPECT_FALSE(out.driving);
+  EXPECT_TRUE(rig.sup->plan().empty());
+}
+
+TEST(Supervisor, APlannerThatNeverAnswersEndsInARecoveryWithTheReason) {
+  GatedPlanner never;  // never opened
+  Rig rig(roomMap(), {}, nullptr, &never, true);
+  std::string why;
+  ASSERT_TRUE(rig.sup->setGoal({2.5, 1.0, 0.0}, 0.0, &why)) << why;
+  // 6 s of the robot's time: past planner_patience.
+  std::string reason;
+  for (int i = 0; i < 60; ++i) {
+    rig.step();
+    if (reason.empty()) reason = rig.sup->recoveryReason();
+  }
+  EXPECT_NE(reason.find("no plan: the planner has not answered for 5."), std::string::npos)
+      << reason;
+  EXPECT_NE(rig.eventLog().find("recovery clear_costmaps: no plan"), std::string::npos)
+      << rig.eventLog();
+  // The clearing done, it asks again (the first request dropped).
+  EXPECT_EQ(rig.sup->recoveriesRun(), 1);
+  EXPECT_EQ(rig.sup->state(), nav::NavState::kPlanning);
+  EXPECT_TRUE(rig.sup->planPending());
+  rig.sup.reset();  // shutting down while it plans: the plan is cancelled, the thread joined
+  EXPECT_EQ(never.finished(), 0);
+  EXPECT_GE(never.cancelled(), 1);
 }
