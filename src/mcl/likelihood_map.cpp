@@ -22,25 +22,31 @@ LikelihoodMap::LikelihoodMap(const map::OccupancyGrid& grid) {
   origin_ = grid.origin();
   origin_inverse_ = origin_.inverse();
 
-  // Distance to the obstacles' surface, and inside an obstacle its depth below the surface
-  // (half a cell from the centre of a cell on either side of a face). An end point on a wall's
-  // face then scores the same on either side of it, so the model has no pull into walls
-  // (measuring to the occupied cells' centres biases the estimate by up to a cell towards what
-  // the laser sees).
+  // Outside an obstacle, the distance to the obstacles' surface; inside one, its depth below the
+  // surface of free space (half a cell from the centre of a cell on either side of a face). An
+  // end point on a wall's face then scores the same on either side of it, so the model has no
+  // pull into walls (measuring to the occupied cells' centres biases the estimate by up to a
+  // cell towards what the laser sees). The depth is taken to free space, not to any
+  // non-occupied cell: a wall drawn one cell thick with unknown space behind it (as every
+  // mapper leaves it) would otherwise put a point a cell behind the wall as near as one on
+  // its face, and pull the pose through the wall by up to a cell. An unknown cell scores the
+  // worse of the two: a point in the unknown beyond a wall is as far as it is from free space.
   const std::vector<std::uint8_t> occupied = map::cellMask(grid, map::CellClass::kOccupied);
   const std::vector<std::uint8_t> free = map::cellMask(grid, map::CellClass::kFree);
   const std::size_t n = occupied.size();
-  std::vector<std::uint8_t> not_occupied(n), not_free(n);
+  std::vector<std::uint8_t> not_free(n);
   for (std::size_t i = 0; i < n; ++i) {
-    not_occupied[i] = !occupied[i];
     not_free[i] = !free[i];
     if (free[i]) free_cells_.push_back(static_cast<std::uint32_t>(i));
   }
   const std::vector<float> outside = map::distanceToSurface(width_, height_, occupied, resolution_);
-  const std::vector<float> inside =
-      map::distanceToSurface(width_, height_, not_occupied, resolution_);
+  const std::vector<float> below_free = map::distanceToSurface(width_, height_, free, resolution_);
   obstacle_distance_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) obstacle_distance_[i] = occupied[i] ? inside[i] : outside[i];
+  for (std::size_t i = 0; i < n; ++i) {
+    obstacle_distance_[i] = free[i]       ? outside[i]
+                            : occupied[i] ? below_free[i]
+                                          : std::max(outside[i], below_free[i]);
+  }
   free_distance_ = map::distanceTo(width_, height_, not_free);
   // Beyond the grid's edge counts as not free, so ray casts never leap past it.
   for (int cy = 0; cy < height_; ++cy) {

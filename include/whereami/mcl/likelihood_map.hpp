@@ -1,6 +1,7 @@
 // The map as the localiser reads it, precomputed once per map:
 //  - for every cell, the distance from its centre to the surface of the nearest occupied
-//    cells, or inside them the depth below that surface (map::distanceToSurface: exact Euclidean
+//    cells, or inside them the depth below the surface of free space, and in unknown cells
+//    the larger of the two (map::distanceToSurface: exact Euclidean
 //    distance transforms, OpenCV's DIST_MASK_PRECISE, i.e. Felzenszwalb & Huttenlocher, of the
 //    centre-to-centre distances, less half a cell), for the likelihood-field models;
 //  - the distance from every cell to the nearest cell that is not free (occupied or unknown),
@@ -44,8 +45,9 @@ class LikelihoodMap {
   /// Yaw of a map-frame direction in the grid's frame.
   double toGridYaw(double yaw) const { return yaw - origin_.yaw; }
 
-  /// Distance (m) from grid-frame cell (cx, cy) to the nearest obstacle surface (its depth
-  /// inside an obstacle); negative outside the grid. Uncapped: callers clamp to their maximum.
+  /// Distance (m) from grid-frame cell (cx, cy) to the nearest obstacle surface (inside an
+  /// obstacle its depth below free space; in unknown cells the larger of the two); negative
+  /// outside the grid. Uncapped: callers clamp to their maximum.
   float obstacleDistance(int cx, int cy) const {
     if (cx < 0 || cy < 0 || cx >= width_ || cy >= height_) return -1.0f;
     return obstacle_distance_[index(cx, cy)];

@@ -79,23 +79,28 @@ TEST(LikelihoodMap, DistanceFieldIsTheExactEuclideanDistanceToTheObstacleSurface
   const LikelihoodMap m(g);
   ASSERT_EQ(m.width(), 40);
   ASSERT_EQ(m.height(), 30);
-  std::vector<std::pair<int, int>> occupied, other;
+  std::vector<std::pair<int, int>> occupied, free;
   for (int cy = 0; cy < g.height(); ++cy) {
     for (int cx = 0; cx < g.width(); ++cx) {
-      (valueIsOccupied(g.at(cx, cy)) ? occupied : other).emplace_back(cx, cy);
+      if (valueIsOccupied(g.at(cx, cy))) occupied.emplace_back(cx, cy);
+      if (valueIsFree(g.at(cx, cy))) free.emplace_back(cx, cy);
     }
   }
   ASSERT_GT(occupied.size(), 60u);
+  const auto nearest = [](const std::vector<std::pair<int, int>>& cells, int cx, int cy) {
+    double best = std::numeric_limits<double>::infinity();
+    for (const auto& [ox, oy] : cells) best = std::min(best, std::hypot(ox - cx, oy - cy));
+    return best;
+  };
   for (int cy = 0; cy < g.height(); ++cy) {
     for (int cx = 0; cx < g.width(); ++cx) {
-      // Brute force over cell centres (unknown cells are not obstacles): outside an obstacle
-      // the distance to the nearest occupied cell's surface, inside it the depth below the
-      // surface, both the centre-to-centre distance less half a cell (likelihood_map.hpp).
-      const bool inside = valueIsOccupied(g.at(cx, cy));
-      double best = std::numeric_limits<double>::infinity();
-      for (const auto& [ox, oy] : inside ? other : occupied) {
-        best = std::min(best, std::hypot(ox - cx, oy - cy));
-      }
+      // Brute force over cell centres, each the centre-to-centre distance less half a cell
+      // (likelihood_map.hpp): in a free cell the distance to the nearest occupied cell's
+      // surface, in an occupied one the depth below free space, in an unknown one the larger.
+      const int8_t v = g.at(cx, cy);
+      double best = valueIsFree(v)       ? nearest(occupied, cx, cy)
+                    : valueIsOccupied(v) ? nearest(free, cx, cy)
+                                         : std::max(nearest(occupied, cx, cy), nearest(free, cx, cy));
       best = std::max(0.0, best - 0.5) * g.resolution();
       // float storage: ~1e-7 relative.
       ASSERT_NEAR(m.obstacleDistance(cx, cy), best, 1e-6) << cx << "," << cy;
@@ -124,9 +129,11 @@ TEST(LikelihoodMap, CellValueClasses) {
   const LikelihoodMap m(g);
   EXPECT_EQ(m.freeCellCount(), 2u);
   const bool free[] = {true, true, false, false, false, false, false};
-  // Surface distance: centre distance to the nearest occupied cell (4 or 5) less half a cell;
-  // inside, the depth: 4 and 5 each border a non-occupied cell, 1 - 0.5 cell. Times 0.1 m.
-  const double dist[] = {0.35, 0.25, 0.15, 0.05, 0.05, 0.05, 0.05};
+  // Free cells: centre distance to the nearest occupied cell (4) less half a cell. Occupied
+  // cells: the depth below free space, the distance to cell 1 less half a cell. Unknown cells:
+  // the larger of the two (cell 3: 1.5 cells below free space, though beside the obstacle;
+  // cell 6: 4.5). Times 0.1 m.
+  const double dist[] = {0.35, 0.25, 0.15, 0.15, 0.25, 0.35, 0.45};
   for (int i = 0; i < 7; ++i) {
     EXPECT_EQ(m.isFree(i, 0), free[i]) << int(values[i]);
     EXPECT_NEAR(m.obstacleDistance(i, 0), dist[i], 1e-6) << int(values[i]);
@@ -145,6 +152,23 @@ TEST(LikelihoodMap, DepthInsideAThickObstacle) {
   EXPECT_NEAR(m.obstacleDistance(2, 2), 0.05, 1e-6);
   EXPECT_NEAR(m.obstacleDistance(0, 4), 0.15, 1e-6);
   EXPECT_NEAR(m.obstacleDistance(0, 0), (std::sqrt(8.0) - 0.5) * 0.1, 1e-6);
+}
+
+TEST(LikelihoodMap, AThinWallWithUnknownBehindItHasNoPullThroughIt) {
+  // Free columns 0-9, a wall one cell thick at column 10, unknown beyond it (as a mapper leaves
+  // the outside of a building). A point behind the wall must score no nearer than the same
+  // depth on the free side, or the field pulls poses towards the unknown by up to a cell.
+  OccupancyGrid g(20, 5, 0.1, Pose2{}, OccupancyGrid::kFree);
+  fillRect(&g, 10, 0, 10, 4, OccupancyGrid::kOccupied);
+  fillRect(&g, 11, 0, 19, 4, OccupancyGrid::kUnknown);
+  const LikelihoodMap m(g);
+  EXPECT_NEAR(m.obstacleDistance(9, 2), 0.05, 1e-6);   // in front of the face
+  EXPECT_NEAR(m.obstacleDistance(10, 2), 0.05, 1e-6);  // the wall: half a cell below free space
+  EXPECT_NEAR(m.obstacleDistance(11, 2), 0.15, 1e-6);  // behind it: 1.5 cells from free space
+  EXPECT_NEAR(m.obstacleDistance(14, 2), 0.45, 1e-6);
+  for (int cx = 11; cx < 20; ++cx) {
+    EXPECT_GT(m.obstacleDistance(cx, 2), m.obstacleDistance(20 - cx, 2) - 1e-6f) << cx;
+  }
 }
 
 TEST(LikelihoodMap, UnknownCellsStopRaysButAreNotObstacles) {
