@@ -82,12 +82,19 @@ bool GoalApproach::yawReached(const geometry::Pose2& robot, const geometry::Pose
   return std::fabs(geometry::normalizeAngle(goal.yaw - robot.yaw)) <= tol_.yaw_goal_tolerance;
 }
 
+bool GoalApproach::yawAimed(const geometry::Pose2& robot, const geometry::Pose2& goal) const {
+  return std::fabs(geometry::normalizeAngle(goal.yaw - robot.yaw)) <=
+         kYawAimShare * tol_.yaw_goal_tolerance;
+}
+
 Twist2 GoalApproach::rotateCommand(const geometry::Pose2& robot, const geometry::Pose2& goal,
                                    const Twist2& current, const VelocityLimits& l,
                                    double dt) const {
   const double err = geometry::normalizeAngle(goal.yaw - robot.yaw);
   Twist2 cmd;
-  if (std::fabs(err) <= tol_.yaw_goal_tolerance) return clampToLimits(cmd, current, l, dt);
+  if (std::fabs(err) <= kYawAimShare * tol_.yaw_goal_tolerance) {
+    return clampToLimits(cmd, current, l, dt);
+  }
   // The fastest turn that can still stop at the goal yaw: w = sqrt(2 a |err|), and no faster
   // than closing the error in one period.
   double w = std::min({l.max_vel_theta, std::sqrt(2.0 * l.acc_lim_theta * 0.5 * std::fabs(err)),

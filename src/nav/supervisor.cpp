@@ -584,13 +584,15 @@ CycleOutput Supervisor::step(const CycleInput& in) {
   if (approach_.positionReached(in.robot_global, goal_used_)) {
     if (approach_.yawReached(in.robot_global, goal_)) {
       // Within both tolerances, but a robot still turning (or rolling) can coast out of them
-      // after it is told to stop: stop it, and declare the goal only once odometry says it is
-      // at rest and the heading is still within tolerance (else turn again). A robot whose
-      // odometry never reads still is taken as stopped after kSettleTimeout.
+      // after it is told to stop: keep turning to the aim (well inside the tolerance), and
+      // declare the goal only once odometry says it is at rest there (else turn again). A
+      // robot whose odometry never reads still, or that cannot settle on the aim, is taken as
+      // arrived after kSettleTimeout while it is within the tolerance.
       if (settle_start_ < 0.0) settle_start_ = in.now;
       const bool at_rest = std::fabs(in.velocity.v) <= kRestSpeed &&
                            std::fabs(in.velocity.w) <= kRestYawRate;
-      if (!at_rest && in.now - settle_start_ < kSettleTimeout) {
+      const bool settled = at_rest && approach_.yawAimed(in.robot_global, goal_);
+      if (!settled && in.now - settle_start_ < kSettleTimeout) {
         out.cmd = approach_.rotateCommand(in.robot_global, goal_, in.velocity, params_.limits, dt);
         resetProgress(in);
         local_plan_.clear();

@@ -73,7 +73,9 @@ bool rotationClear(const Costmap& costmap, const Footprint& footprint, const geo
 
 /// Arrival at the goal: once the position is within xy_goal_tolerance (and no longer getting
 /// closer, or within half of it) it latches; then the robot turns on the spot to within
-/// yaw_goal_tolerance and stops.
+/// yaw_goal_tolerance and stops. The turn aims at kYawAimShare of the tolerance, not its edge:
+/// a turn stopped at the edge ends outside it by whatever the robot coasts or the localiser's
+/// heading settles after the stop.
 struct GoalTolerance {
   double xy_goal_tolerance = 0.05;   ///< m
   double yaw_goal_tolerance = 0.05;  ///< rad
@@ -90,10 +92,14 @@ class GoalApproach {
   /// Update with the robot's pose; true once the position has latched.
   bool positionReached(const geometry::Pose2& robot, const geometry::Pose2& goal);
   bool yawReached(const geometry::Pose2& robot, const geometry::Pose2& goal) const;
-  /// The command that turns towards the goal's yaw within the limits (zero when there).
+  /// Within kYawAimShare of the yaw tolerance: where the turn aims.
+  bool yawAimed(const geometry::Pose2& robot, const geometry::Pose2& goal) const;
+  /// The command that turns towards the goal's yaw within the limits (zero once aimed).
   Twist2 rotateCommand(const geometry::Pose2& robot, const geometry::Pose2& goal,
                        const Twist2& current, const VelocityLimits& limits, double dt) const;
   const GoalTolerance& tolerance() const { return tol_; }
+
+  static constexpr double kYawAimShare = 0.4;
 
  private:
   GoalTolerance tol_;

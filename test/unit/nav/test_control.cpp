@@ -150,4 +150,11 @@ TEST(GoalApproach, LatchesThenTurns) {
   EXPECT_EQ(cmd.v, 0.0);
   EXPECT_GT(cmd.w, 0.0);
   EXPECT_TRUE(a.yawReached({1.0, 0.0, M_PI / 2 - 0.04}, goal));
+  // Within the tolerance but short of the aim (0.4 of it): it still turns, and stops there.
+  EXPECT_FALSE(a.yawAimed({1.0, 0.0, M_PI / 2 - 0.04}, goal));
+  EXPECT_GT(a.rotateCommand({1.0, 0.0, M_PI / 2 - 0.04}, goal, {}, nav::VelocityLimits{}, 0.1).w,
+            0.0);
+  EXPECT_TRUE(a.yawAimed({1.0, 0.0, M_PI / 2 - 0.015}, goal));
+  EXPECT_EQ(a.rotateCommand({1.0, 0.0, M_PI / 2 - 0.015}, goal, {}, nav::VelocityLimits{}, 0.1).w,
+            0.0);
 }
