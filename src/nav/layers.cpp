@@ -197,9 +197,19 @@ void BumperLayer::addContact(const Footprint& footprint, const geometry::Pose2& 
       Point2 p;
       robot.transformPoint(bx, by, &p.x, &p.y);
       mark.cells.push_back(p);
+      mark.in_base.push_back({bx, by});
     }
   }
   marks_.push_back(std::move(mark));
+}
+
+void BumperLayer::moveLastContact(const geometry::Pose2& robot, double now) {
+  if (marks_.empty()) return;
+  Mark& m = marks_.back();
+  for (std::size_t i = 0; i < m.in_base.size(); ++i) {
+    robot.transformPoint(m.in_base[i].x, m.in_base[i].y, &m.cells[i].x, &m.cells[i].y);
+  }
+  m.until = now + params_.keep_time;
 }
 
 void BumperLayer::updateCosts(Costmap& master, double now) {

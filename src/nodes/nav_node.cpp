@@ -354,7 +354,11 @@ class NavNode {
     if (msg->collisions < last_collisions_) last_collisions_ = 0;  // the world was reset
     last_collisions_ = msg->collisions;
     in_contact_ = msg->in_contact;
-    if (!onset || !supervisor_ || !have_pose_) return;
+    if (!supervisor_ || !have_pose_) return;
+    if (!onset) {
+      if (in_contact_) followPressedTouch();
+      return;
+    }
     // Onsets in quick succession are one touch (the robot flickers in and out of contact
     // while it brakes against, then backs away from, what it hit): mark it once, where it
     // first happened, on the side it was driving into.
@@ -385,6 +389,17 @@ class NavNode {
         "costmaps",
         msg->touching.c_str(), msg->collisions, robot_global_.x, robot_global_.y);
     supervisor_->onContact(contact, now);
+  }
+
+  // Still pressed against what it touched: the mark follows the robot (its odometry slips).
+  void followPressedTouch() {
+    const double now = ros::Time::now().toSec();
+    for (CostmapHandle* h : {&global_, &local_}) {
+      if (auto* b = h->costmap->layer<nav::BumperLayer>()) {
+        b->moveLastContact(h == &global_ ? robot_global_ : robot_local_, now);
+        h->costmap->markDirty();
+      }
+    }
   }
 
   void onSimpleGoal(const geometry_msgs::PoseStamped::ConstPtr& msg) {

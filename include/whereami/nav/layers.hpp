@@ -111,6 +111,10 @@ class BumperLayer : public Layer {
   /// mark_depth outwards, turns lethal until now + keep_time.
   void addContact(const Footprint& footprint, const geometry::Pose2& robot_in_costmap,
                   const Point2& contact_in_base, double now);
+  /// While the robot stays pressed against what it touched its wheels slip, and the odometry
+  /// (so the pose in this costmap) runs on while the robot does not: the last mark then moves
+  /// with the robot, still in front of the touched side, and its keep time restarts.
+  void moveLastContact(const geometry::Pose2& robot_in_costmap, double now);
   void updateCosts(Costmap& master, double now) override;
   std::size_t activeMarks(double now) const;
   /// A user's clear_costmaps forgets the marks; the supervisor's recoveries clear only the
@@ -118,7 +122,8 @@ class BumperLayer : public Layer {
   void clear() override { marks_.clear(); }
 
   struct Mark {
-    std::vector<Point2> cells;  ///< centres of the marked cells, in the costmap's frame
+    std::vector<Point2> cells;    ///< centres of the marked cells, in the costmap's frame
+    std::vector<Point2> in_base;  ///< the same points in the robot's frame
     double until = 0.0;
   };
   const std::vector<Mark>& marks() const { return marks_; }

@@ -186,6 +186,29 @@ TEST(BumperLayer, MarksTheTouchedEdgeForItsKeepTime) {
   for (auto v : later.cells()) EXPECT_EQ(v, nav::kFreeSpace) << "kept longer than keep_time";
 }
 
+TEST(BumperLayer, ThePressedTouchFollowsTheRobotAsItsOdometrySlips) {
+  const nav::Footprint box = {{-0.2, -0.1}, {0.2, -0.1}, {0.2, 0.1}, {-0.2, 0.1}};
+  nav::BumperLayer layer({10.0, 0.4, 0.1});
+  layer.addContact(box, {0.0, 0.0, M_PI / 2}, {0.2, 0.0}, 0.0);
+  layer.addContact(box, {0.0, 0.0, M_PI / 2}, {-0.2, 0.0}, 0.0);  // then one behind
+  // Pressed on, the wheels slip: the odometry says 0.3 m further along +y at t = 8 s. The last
+  // mark (behind) moves with the robot and is kept from then; the first stays where it was.
+  layer.moveLastContact({0.0, 0.3, M_PI / 2}, 8.0);
+  nav::Costmap master(60, 60, 0.05, -1.5, -1.5);
+  layer.updateCosts(master, 9.0);
+  int cx, cy;
+  ASSERT_TRUE(master.worldToCell(0.0, 0.3 - 0.25, &cx, &cy));
+  EXPECT_EQ(master.at(cx, cy), nav::kLethal) << "behind the robot where it is now";
+  ASSERT_TRUE(master.worldToCell(0.0, -0.25, &cx, &cy));
+  EXPECT_EQ(master.at(cx, cy), nav::kFreeSpace) << "no longer where it was";
+  ASSERT_TRUE(master.worldToCell(0.0, 0.25, &cx, &cy));
+  EXPECT_EQ(master.at(cx, cy), nav::kLethal) << "the earlier mark stays";
+  EXPECT_EQ(layer.activeMarks(15.0), 1u) << "the moved mark's keep time restarted at 8 s";
+  nav::BumperLayer empty({10.0, 0.4, 0.1});
+  empty.moveLastContact({0.0, 0.3, 0.0}, 1.0);  // nothing to move
+  EXPECT_EQ(empty.activeMarks(1.0), 0u);
+}
+
 TEST(LayeredCostmap, RollingWindowFollowsTheRobotAndInflates) {
   const nav::Footprint box = {{-0.2, -0.15}, {0.2, -0.15}, {0.2, 0.15}, {-0.2, 0.15}};
   nav::LayeredCostmap lc(nav::Costmap(40, 40, 0.05, -1.0, -1.0), {0.4, 10.0}, box, true);
