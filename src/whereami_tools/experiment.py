@@ -34,6 +34,9 @@ LOCALISERS = ("mcl", "ekf", "none")
 PAPER_ROUTES = {"arena": ((4.5, 3.3, math.pi), (-5.0, -3.5, -math.pi / 2)),
                 "office": ((3.0, 10.75, 0.0), (16.5, 13.3, 0.0))}
 CLEARANCE = 0.35      # m a start or goal must keep from any obstacle (both robots fit)
+# m a random start, goal or kidnap target keeps: room for either robot to turn on the spot
+# there (the alternative's chassis reaches 0.40 m behind its axle).
+TURN_CLEARANCE = 0.5
 RANDOM_MIN_DISTANCE = 3.0  # m between a random start and goal
 # Keys of config.yaml that make two runs the same experiment (merge refuses others).
 CONFIG_KEYS = ("robots", "localiser", "beside", "scenario", "trials", "seed", "world",
@@ -101,13 +104,15 @@ def plan_trials(cfg, grid):
         seed = cfg["seed"] * 1000 + i + 1
         trial_rng = random.Random(rng.random())
         if cfg["scenario"] == "random":
-            start, goal = grid.random_pair(trial_rng, CLEARANCE, RANDOM_MIN_DISTANCE)
+            start, goal = grid.random_pair(trial_rng, CLEARANCE, RANDOM_MIN_DISTANCE,
+                                           pose_clearance=TURN_CLEARANCE)
         else:
             start, goal = cfg["start"], cfg["goal"]
         kidnap = None
         if cfg["scenario"] == "kidnap":
             # teleported 4 m into the route, to a random reachable free pose 2 m or more away
-            target, _ = grid.random_pair(trial_rng, CLEARANCE, 0.0, anchor=start)
+            target, _ = grid.random_pair(trial_rng, CLEARANCE, 0.0, anchor=start,
+                                         pose_clearance=TURN_CLEARANCE)
             kidnap = {"after_m": 4.0, "to": target}
         for robot in cfg["robots"]:
             trials.append({"trial": len(trials) + 1, "index": i, "robot": robot, "seed": seed,
@@ -121,27 +126,42 @@ def shard_of(trials, shard):
 
 
 _PORTS = random.Random()  # not the trials' seed: ports only need to differ between runs
+_PORTS_HELD = set()       # ports given to trials still running in this process
+_PORTS_LOCK = threading.Lock()
 
 
 def free_port():
     """A free TCP port for a trial's master, below the kernel's ephemeral range (from 32768):
     a port the kernel handed out (bind to 0) can be handed again, to another trial's node,
-    before roslaunch binds it, and roslaunch then takes that node for its master."""
-    for _ in range(200):
-        port = _PORTS.randrange(20000, 32000)
-        s = socket.socket()
-        try:
-            s.bind(("127.0.0.1", port))
+    before roslaunch binds it, and roslaunch then takes that node for its master. A port is
+    held until release_port(): two trials started at once never get the same one, although
+    neither has bound it yet."""
+    with _PORTS_LOCK:
+        for _ in range(200):
+            port = _PORTS.randrange(20000, 32000)
+            if port in _PORTS_HELD:
+                continue
+            s = socket.socket()
+            try:
+                s.bind(("127.0.0.1", port))
+            except OSError:
+                continue
+            finally:
+                s.close()
+            _PORTS_HELD.add(port)
             return port
-        except OSError:
-            continue
-        finally:
-            s.close()
     raise RuntimeError("no free port for a ROS master in 20000-32000")
 
 
+def release_port(port):
+    with _PORTS_LOCK:
+        _PORTS_HELD.discard(port)
+
+
 # roslaunch found something other than a master on the port it was given
-MASTER_CLASH = ("unknown method name", "is not a ROS master")
+MASTER_CLASH = ("unknown method name", "is not a ROS master",
+                "run_id on parameter server does not match declared run_id",
+                "Unable to start XML-RPC server, port")
 
 
 DIED = re.compile(r"\[([A-Za-z0-9_/]+)-\d+\] process has died \[pid \d+, exit code (-?\d+)")
@@ -216,6 +236,7 @@ class Runner:
             finally:
                 with self.lock:
                     self.procs.pop(t["trial"], None)
+                release_port(port)
         row = {}
         if os.path.isfile(row_path):
             with open(row_path) as f:
@@ -224,14 +245,16 @@ class Runner:
             log_text = f.read()
         died = [(m.group(1), int(m.group(2))) for m in DIED.finditer(log_text)
                 if m.group(1) != "trial"]
-        if died:
-            row = dict(row, outcome="crashed",
-                       reason="%s died (exit code %d)" % died[0] +
-                       ("; the trial said: %s" % row["reason"] if row.get("reason") else ""))
-        elif not row and rc not in (None, 0) and any(m in log_text for m in MASTER_CLASH):
+        # A clash first: the nodes that met another trial's master die of it, and that is
+        # the port's fault, not theirs.
+        if not row and rc not in (None, 0) and any(m in log_text for m in MASTER_CLASH):
             row = {"_retry": True, "outcome": "crashed",
                    "reason": "roslaunch could not start a master on port %d (tried 3 ports)"
                    % port}
+        elif died:
+            row = dict(row, outcome="crashed",
+                       reason="%s died (exit code %d)" % died[0] +
+                       ("; the trial said: %s" % row["reason"] if row.get("reason") else ""))
         elif not row:
             tail = " | ".join(l for l in log_text.strip().splitlines()[-3:])
             row = {"outcome": "crashed",

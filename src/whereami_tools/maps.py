@@ -176,16 +176,22 @@ class GridMap:
                     queue.append((rr, cc))
         return seen
 
-    def random_pair(self, rng, min_clearance, min_distance, anchor=None, tries=1000):
-        """A random (start, goal) of free poses, both `min_clearance` from any obstacle, at
-        least `min_distance` m apart, the goal reachable from the start; random headings.
+    def random_pair(self, rng, min_clearance, min_distance, anchor=None, tries=1000,
+                    pose_clearance=None):
+        """A random (start, goal) of free poses, at least `min_distance` m apart, the goal
+        reachable from the start by a robot needing `min_clearance` m; random headings. The
+        poses themselves keep `pose_clearance` m (default `min_clearance`) from any obstacle:
+        a robot turns on the spot at both, and its corners sweep wider than it drives.
         `anchor`: a pose in the component to draw from (default: the map's spawn)."""
         anchor = anchor or self.spawn
         region = self.reachable(anchor[0], anchor[1], min_clearance)
+        if pose_clearance is not None:
+            region = region & (self.clearance() >= pose_clearance)
         rows, cols = np.nonzero(region)
         if len(rows) == 0:
             raise MapError("%s: no free cell with %.2f m clearance reachable from (%.2f, %.2f)"
-                           % (self.source, min_clearance, anchor[0], anchor[1]))
+                           % (self.source, max(min_clearance, pose_clearance or 0.0),
+                              anchor[0], anchor[1]))
         for _ in range(tries):
             i, j = rng.randrange(len(rows)), rng.randrange(len(rows))
             a, b = self.world_of(rows[i], cols[i]), self.world_of(rows[j], cols[j])

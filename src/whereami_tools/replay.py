@@ -31,7 +31,8 @@ import types
 import yaml
 
 from whereami_tools import metrics
-from whereami_tools.experiment import UsageError, free_port, package_dir, terminal_bar
+from whereami_tools.experiment import (UsageError, free_port, package_dir, release_port,
+                                       terminal_bar)
 from whereami_tools.results import _write_atomically, format_cell as _results_cell
 
 LOCALISERS = ("mcl", "ekf")
@@ -701,6 +702,7 @@ def run_live(plan, work):
     try:
         return _run_stack(plan, procs, port)
     finally:
+        release_port(port)
         try:
             import rospy
             rospy.signal_shutdown("replay done")

@@ -48,13 +48,30 @@ class TrialList(unittest.TestCase):
             s, g = t["start"], t["goal"]
             self.assertGreaterEqual(math.hypot(s[0] - g[0], s[1] - g[1]),
                                     experiment.RANDOM_MIN_DISTANCE)
-            for p in (s, g):
-                self.assertGreaterEqual(grid.clearance_at(p[0], p[1]), experiment.CLEARANCE)
+            for p in (s, g):  # room to turn on the spot at both
+                self.assertGreaterEqual(grid.clearance_at(p[0], p[1]),
+                                        experiment.TURN_CLEARANCE)
             reach = grid.reachable(s[0], s[1], experiment.CLEARANCE)
             self.assertTrue(reach[grid.cell_of(g[0], g[1])])
         other, _ = config(["--world", ARENA, "--trials", "8", "--scenario", "random",
                            "--seed", "2"])
         self.assertNotEqual(experiment.plan_trials(other, grid)[0]["start"], a[0]["start"])
+
+    def test_kidnap_targets_leave_room_to_turn(self):
+        cfg, grid = config(["--world", ARENA, "--trials", "6", "--scenario", "kidnap"])
+        for t in experiment.plan_trials(cfg, grid):
+            to = t["kidnap"]["to"]
+            self.assertGreaterEqual(grid.clearance_at(to[0], to[1]), experiment.TURN_CLEARANCE)
+
+    def test_ports_held_by_running_trials_are_not_handed_out_again(self):
+        held = [experiment.free_port() for _ in range(50)]
+        try:
+            self.assertEqual(len(set(held)), 50)
+            self.assertTrue(all(20000 <= p < 32000 for p in held))
+        finally:
+            for p in held:
+                experiment.release_port(p)
+        self.assertFalse(set(held) & experiment._PORTS_HELD)
 
     def test_shards_partition_the_trial_list(self):
         cfg, grid = config(["--world", ARENA, "--trials", "7", "--scenario", "random"])
