@@ -261,16 +261,18 @@ if(CATKIN_ENABLE_TESTING)
     add_rostest(test/ros/nav.test ARGS robot:=${robot})
     add_rostest(test/ros/nav_trials.test ARGS robot:=${robot})
   endforeach()
-  # planner:=ompl controller:=rpp (rostest test/ros/nav.test robot:=benchmark planner:=ompl
-  # controller:=rpp) reached every goal in two runs by hand but stalled 2.3 m from the north
-  # bay's in a third (OMPL stops on the clock, so its plans vary): a gate that fails by chance
-  # is not a test, so it stays out of the suite until that is fixed (docs/nav.md, known gaps).
+  # The second planner and controller on the same goals and gates (one robot: the costmaps and
+  # the supervisor are the same code as above).
+  add_rostest(test/ros/nav.test ARGS robot:=benchmark planner:=ompl controller:=rpp)
   add_rostest(test/ros/screenshot.test)
 
   catkin_add_nosetests(test/lint)
   catkin_add_nosetests(test/unit/python)  # whereami_tools, no ROS
   # The experiment CLI end to end (its own roslaunch per trial): bring-your-own, crashed.
   catkin_add_nosetests(test/ros/test_experiment_cli.py)
+  # Navigation's bar: the paper's route, 10 of 10 per robot in the arena and the office
+  # (~8 min; WHEREAMI_SKIP_LONG_TESTS=1 skips it).
+  catkin_add_nosetests(test/ros/test_paper_route.py)
   # replay end to end on the real robot's bag (../shared/data/real; skipped without it).
   catkin_add_nosetests(test/ros/test_replay_cli.py)
 endif()

@@ -1,6 +1,6 @@
 """The experiment runner end to end (each trial its own roslaunch and master, as users run it):
-the paper's route in the arena and the office, 10 of 10 for each robot (navigation's bar);
-"bring your own stack" with our own MCL and move_base started from an --extra-launch file,
+the global and kidnap scenarios, one trial per robot; a trial recorded with --bag replayed
+into the MCL again by `replay`, scored as the trial scored it; "bring your own stack" with our own MCL and move_base started from an --extra-launch file,
 scored like ours; a trial whose node dies is recorded as crashed, naming the node; a shard of
 the same experiment runs exactly its slice of the trial list."""
 import os
@@ -28,15 +28,6 @@ def experiment(out, *args):
     return p.returncode, p.stdout
 
 
-# The navigation's acceptance bar (docs/nav.md): the paper's route in each world, both robots,
-# the MCL from the paper's start, 10 of 10 reached within the time bound and without a touch.
-# Where the robot stops by ground truth: the goal tolerances are 0.05 m / 0.05 rad by the
-# localiser, which itself sits 0.02-0.04 m off at the arena's goal (measured over 60 trials:
-# 0.01-0.063 m, median 0.045; docs/nav.md, known gaps), so the gate is 0.08 m / 0.10 rad.
-GOAL_TIME = {"arena": 60.0, "office": 60.0}   # s of sim time (measured 26-41 s)
-STOP_XY, STOP_YAW = 0.08, 0.10
-
-
 class kept_dir:
     """A scratch output directory, removed when the test passes and kept (its path printed)
     when it fails, so a failed trial's logs and trajectories can be read."""
@@ -59,34 +50,6 @@ def describe(rows):
                      "%(collisions)s touch(es), localiser max error %(max_pos_err_m)s m" % r for r in rows)
 
 
-@unittest.skipUnless(os.environ.get("WHEREAMI_LONG_TESTS"),
-                     "40 trials of 10-of-10 gates: by hand (WHEREAMI_LONG_TESTS=1), not in the "
-                     "suite: at the ~1 % per-trial failure rate measured, a gate on 40 trials "
-                     "fails by chance in a third of runs, and it doubles the suite's time")
-class PaperRoute(unittest.TestCase):
-    def ten_of_ten(self, world):
-        with kept_dir() as d:
-            rc, text = experiment(d, "--robot", "both", "--trials", "10", "--jobs", "2",
-                                  "--world", os.path.join(ROOT, "worlds", world + ".yaml"))
-            self.assertEqual(rc, 0, text)
-            rows = results.read_results(os.path.join(d, "results.csv"))
-            report = describe(rows)
-            print(report)
-            self.assertEqual(len(rows), 20, text)
-            for r in rows:
-                self.assertEqual(r["outcome"], "reached", report)
-                self.assertEqual(r["collisions"], 0, report)
-                self.assertLessEqual(r["goal_time_s"], GOAL_TIME[world], report)
-                self.assertLessEqual(r["goal_pos_err_m"], STOP_XY, report)
-                self.assertLessEqual(r["goal_yaw_err_rad"], STOP_YAW, report)
-
-    def test_arena_10_of_10_each_robot(self):
-        self.ten_of_ten("arena")
-
-    def test_office_10_of_10_each_robot(self):
-        self.ten_of_ten("office")
-
-
 class ExperimentCli(unittest.TestCase):
     def test_bring_your_own_stack_is_scored_like_ours(self):
         with kept_dir() as d:
@@ -102,6 +65,51 @@ class ExperimentCli(unittest.TestCase):
             self.assertEqual(row["collisions"], 0)
             for f in ("summary.md", "index.html", "config.yaml", "trajectories.png"):
                 self.assertTrue(os.path.isfile(os.path.join(d, f)), f)
+
+    def test_global_and_kidnap_scenarios_localise_and_reach(self):
+        for scenario in ("global", "kidnap"):
+            with kept_dir() as d:
+                rc, text = experiment(d, "--robot", "both", "--trials", "1", "--jobs", "2",
+                                      "--scenario", scenario)
+                self.assertEqual(rc, 0, text)
+                rows = results.read_results(os.path.join(d, "results.csv"))
+                report = describe(rows)
+                print("%s: %s" % (scenario, report))
+                self.assertEqual(len(rows), 2, text)
+                for r in rows:
+                    self.assertEqual(r["outcome"], "reached", "%s: %s" % (scenario, report))
+                    self.assertIsNotNone(r["localise_time_s"], report)
+                    self.assertLess(r["final_pos_err_m"], 0.25, report)
+
+    def test_replay_of_a_recorded_trial(self):
+        """The bag of a tracking trial, played into the MCL by replay against the bag's own
+        ground truth: the same localiser on the same data scores as the trial did. The MCL
+        only: the trial scores the EKF beside it by its last published pose, which lags, so
+        the two runs of the EKF differ by more than the localiser does."""
+        with kept_dir() as d:
+            rc, text = experiment(d, "--robot", "benchmark", "--trials", "1", "--scenario",
+                                  "tracking", "--bag")
+            self.assertEqual(rc, 0, text)
+            row = results.read_results(os.path.join(d, "results.csv"))[0]
+            self.assertEqual(row["outcome"], "reached", text)
+            bag = os.path.join(d, "bags", "trial_0001.bag")
+            self.assertTrue(os.path.isfile(bag), text)
+            out = os.path.join(d, "replay")
+            p = subprocess.run(
+                ["/usr/bin/python3", os.path.join(ROOT, "scripts", "replay.py"), "--bag", bag,
+                 "--map", os.path.join(ROOT, "maps", "arena.yaml"), "--localiser", "mcl",
+                 "--reference", "ground_truth", "--out", out],
+                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=WALL_LIMIT,
+                env=dict(os.environ, PATH="/usr/bin:/bin:" + os.environ.get("PATH", "")))
+            self.assertEqual(p.returncode, 0, p.stdout)
+            import csv
+            with open(os.path.join(out, "replay.csv"), newline="") as f:
+                mcl = {r["localiser"]: r for r in csv.DictReader(f)}["mcl"]
+            rmse = float(mcl["rmse_pos_m"])
+            print("replay of a trial: trial RMSE %.4f m, replay RMSE %.4f m"
+                  % (row["rmse_pos_m"], rmse))
+            self.assertLess(rmse, 0.10, p.stdout)
+            self.assertLess(abs(rmse - row["rmse_pos_m"]), 0.03, p.stdout)
 
     def test_a_dying_node_makes_the_trial_crashed_with_its_name(self):
         with kept_dir() as d:

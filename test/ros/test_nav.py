@@ -28,10 +28,10 @@ from sim_helpers import WALL_TIMEOUT, Recorder, angle_diff, pose_of, wait_sim_ti
 GOAL_TIME = 60.0      # s of sim time for a goal across the arena (amcl + move_base: 20-31 s)
 REFUSE_TIME = 2.0     # s of sim time to refuse a bad goal
 # Where the robot stops by ground truth: within the goal tolerances (0.05 m, 0.05 rad) by the
-# MCL, which is itself 0.01-0.04 m off at rest (docs/nav.md, known gaps); a goal in ~goals
-# may carry its own bound.
-TRUTH_XY = 0.05       # m
-TRUTH_YAW = 0.10      # rad (measured up to 0.09: the robot may still turn when the goal is declared)
+# MCL, plus the MCL's own error at rest (0.002-0.008 m measured); the turn aims at 0.4 of the
+# yaw tolerance and the goal is declared at rest. A goal in ~goals may carry its own bound.
+TRUTH_XY = 0.06       # m
+TRUTH_YAW = 0.06      # rad
 STATE_NAMES = {v: k for k, v in GoalStatus.__dict__.items() if isinstance(v, int)}
 
 

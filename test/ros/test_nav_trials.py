@@ -2,7 +2,10 @@
 """rostest of the navigation node's hard cases (see nav_trials.test), on sim time: an unmapped
 box across the straight route is avoided without a touch; a goal in a closed room is aborted
 within REFUSE_TIME s with a reason; a robot boxed in by an unmapped pen runs its recoveries in
-their order and then aborts with the reason within BOXED_TIME s, never touching the pen."""
+their order and then aborts with the reason within BOXED_TIME s, never touching the pen; the map
+replaced at run time: a broken one is refused and said on /rosout, a goal the new map walls in is
+aborted as closed off, and the old map back makes it reachable again."""
+import copy
 import math
 import sys
 import unittest
@@ -13,7 +16,8 @@ import rostest
 from actionlib_msgs.msg import GoalStatus
 from geometry_msgs.msg import Pose2D
 from move_base_msgs.msg import MoveBaseAction
-from nav_msgs.msg import Odometry
+from nav_msgs.msg import OccupancyGrid, Odometry
+from rosgraph_msgs.msg import Log
 from whereami.msg import Contacts, NavStatus
 from whereami.srv import Teleport
 
@@ -34,6 +38,9 @@ class NavTrials(unittest.TestCase):
         cls.truth = Recorder("ground_truth", Odometry)
         cls.contacts = Recorder("contacts", Contacts)
         cls.status = Recorder("move_base/nav_status", NavStatus)
+        cls.map = Recorder("map", OccupancyGrid)
+        cls.rosout = Recorder("/rosout", Log)
+        cls.map_pub = rospy.Publisher("map", OccupancyGrid, queue_size=1, latch=True)
         cls.client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
         assert cls.client.wait_for_server(rospy.Duration(WALL_TIMEOUT)), "no move_base action"
         rospy.wait_for_service("world/teleport", timeout=WALL_TIMEOUT)
@@ -87,6 +94,47 @@ class NavTrials(unittest.TestCase):
         self.assertEqual(seen, RECOVERIES, "recoveries seen: %s; reason: %s" % (seen, text))
         self.assertEqual(self.contacts.latest().collisions, before, "touched the pen")
         print("test_nav_trials %s: boxed in, aborted after %.1f s: %s" % (self.robot, took, text))
+
+    def test_4_map_replaced_at_run_time(self):
+        r = self.teleport(Pose2D(1.0, 1.5, 0.0))
+        self.assertTrue(r.success, r.message)
+        wait_sim_time(rospy.Time.now().to_sec() + 2.0)
+        served = copy.deepcopy(self.map.latest())
+        # A broken map (fewer cells than its size says): refused, said, the node goes on.
+        broken = copy.deepcopy(served)
+        broken.data = broken.data[: len(broken.data) // 2]
+        n = self.rosout.count()
+        self.map_pub.publish(broken)
+        said = self.rosout.wait_for(
+            lambda m: any(x.name.endswith("move_base") and "map rejected" in x.msg
+                          for x in m[n:]), "move_base refusing the broken map")
+        self.assertEqual(said.level, Log.ERROR, said.msg)
+        # A map in which the goal is walled in (a ring of 0.5 m radius round it): closed off.
+        gx, gy = 3.0, 2.8
+        walled = copy.deepcopy(served)
+        res, ox, oy = walled.info.resolution, walled.info.origin.position.x, \
+            walled.info.origin.position.y
+        cells = list(walled.data)
+        for row in range(walled.info.height):
+            for col in range(walled.info.width):
+                d = math.hypot(ox + (col + 0.5) * res - gx, oy + (row + 0.5) * res - gy)
+                if 0.45 <= d <= 0.55:
+                    cells[row * walled.info.width + col] = 100
+        walled.data = cells
+        self.map_pub.publish(walled)
+        wait_sim_time(rospy.Time.now().to_sec() + 1.0)
+        state, text, _ = self.run_goal(gx, gy, 0.0, REFUSE_TIME + 3.0)
+        self.assertEqual(state, GoalStatus.ABORTED, text)
+        self.assertIn("closed off", text)
+        # The served map back: the same goal is reached.
+        self.map_pub.publish(served)
+        wait_sim_time(rospy.Time.now().to_sec() + 1.0)
+        state, text, took = self.run_goal(gx, gy, 0.0, GOAL_TIME)
+        self.assertEqual(state, GoalStatus.SUCCEEDED, text)
+        x, y, _ = pose_of(self.truth.latest())
+        self.assertLess(math.hypot(x - gx, y - gy), 0.10)
+        print("test_nav_trials %s: map replaced: broken refused, walled-in goal aborted, "
+              "reached on the old map in %.1f s" % (self.robot, took))
 
 
 if __name__ == "__main__":
