@@ -21,7 +21,7 @@ STOP_XY, STOP_YAW = 0.06, 0.06
 # Time to goal, sim time: the median, against move_base's 20-31 s on the arena's route. Each
 # trial is bounded by the experiment's own time limit; one now and then takes a recovery (a
 # replan round an unseen corner: 60 s once in 60 trials), and that is not a failure to reach.
-MEDIAN_GOAL_TIME = {"arena": 35.0, "office": 35.0}  # s (measured medians 28-30 s and 26-32 s)
+MEDIAN_GOAL_TIME = {"arena": 35.0, "office": 35.0}  # s (measured medians 27-30 s in both)
 
 
 @unittest.skipIf(os.environ.get("WHEREAMI_SKIP_LONG_TESTS"),
