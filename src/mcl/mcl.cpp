@@ -50,6 +50,22 @@ void validate(const MclParams& p) {
   validate(p.laser);
 }
 
+std::vector<std::string> limitParticleCounts(FilterParams* f) {
+  std::vector<std::string> said;
+  const auto clamp = [&said](const char* name, std::size_t* n) {
+    if (*n <= kParticleLimit) return;
+    said.push_back(std::string(name) + " " + std::to_string(*n) + " is more than the " +
+                   std::to_string(kParticleLimit) +
+                   " particles a filter holds (~150 bytes each): clamped to " +
+                   std::to_string(kParticleLimit));
+    *n = kParticleLimit;
+  };
+  clamp("min_particles", &f->kld.min_particles);
+  clamp("max_particles", &f->kld.max_particles);
+  clamp("global_particles", &f->global_particles);
+  return said;
+}
+
 Mcl::Mcl(const MclParams& params, std::uint64_t seed)
     : params_(params), rng_(seed), sensor_(params.laser, nullptr) {
   validate(params_);

@@ -97,6 +97,9 @@ mcl::MclParams toParams(const whereami::MCLConfig& c) {
   if (c.odom_frame_id.empty() || c.base_frame_id.empty() || c.global_frame_id.empty()) {
     throw std::invalid_argument("odom_frame_id, base_frame_id and global_frame_id must be set");
   }
+  for (const std::string& clamped : mcl::limitParticleCounts(&f)) {
+    ROS_WARN("mcl: %s", clamped.c_str());
+  }
   mcl::validate(p);
   return p;
 }

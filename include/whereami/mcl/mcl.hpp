@@ -57,6 +57,16 @@ struct MclParams {
 /// Throws std::invalid_argument naming the offending parameter.
 void validate(const MclParams& params);
 
+/// The most particles a filter holds (min_particles, max_particles, global_particles): up to
+/// ~150 bytes each across the set, the resampling buffers and the KLD bins, so 0.1-0.3 GB at
+/// this count (a global start at it: 107 MB resident, measured). A user's larger value (amcl takes any, and allocates until the kernel's OOM killer
+/// ends it) is clamped by limitParticleCounts.
+constexpr std::size_t kParticleLimit = 2000000;
+
+/// Clamps min_particles, max_particles and global_particles to kParticleLimit. Returns one
+/// line per parameter clamped, naming it and both values (empty: nothing changed).
+std::vector<std::string> limitParticleCounts(FilterParams* filter);
+
 struct Estimate {
   geometry::Pose2 pose;                                  ///< the best cluster's mean
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  ///< of the best cluster

@@ -179,6 +179,28 @@ TEST(Mcl, InitialiseDrawsMaxParticlesFromTheGaussian) {
   EXPECT_EQ(f.injectionProbability(), 0.0);
 }
 
+TEST(Mcl, ParticleCountsBeyondTheLimitAreClampedNamingTheParameter) {
+  // As a user tries it: rosrun whereami mcl _max_particles:=1000000000 (amcl allocates until
+  // the OOM killer ends it). Clamped, said, and the filter then runs at the limit.
+  MclParams p = defaultParams();
+  EXPECT_TRUE(whereami::mcl::limitParticleCounts(&p.filter).empty()) << "defaults are kept";
+  p.filter.kld.max_particles = 1000000000;
+  p.filter.global_particles = 3000000;
+  const auto said = whereami::mcl::limitParticleCounts(&p.filter);
+  ASSERT_EQ(said.size(), 2u);
+  EXPECT_NE(said[0].find("max_particles 1000000000"), std::string::npos) << said[0];
+  EXPECT_NE(said[0].find("clamped to 2000000"), std::string::npos) << said[0];
+  EXPECT_NE(said[1].find("global_particles 3000000"), std::string::npos) << said[1];
+  EXPECT_EQ(p.filter.kld.max_particles, whereami::mcl::kParticleLimit);
+  EXPECT_EQ(p.filter.global_particles, whereami::mcl::kParticleLimit);
+  p.filter.global_particles = 0;  // global localisation with max_particles: the limit
+  Room room;
+  Mcl f(p, 7);
+  f.setMap(room.grid);
+  f.globalLocalisation();
+  EXPECT_EQ(f.particles().size(), whereami::mcl::kParticleLimit);
+}
+
 TEST(Mcl, InitialiseRejectsBadCovariancesAndOffMapPosesAndChangesNothing) {
   Room room;
   Mcl f(defaultParams(), 2);
