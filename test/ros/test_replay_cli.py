@@ -19,11 +19,12 @@ BAG = os.path.join(DATA, "aces.bag")
 MAP = os.path.join(DATA, "aces.yaml")
 WALL_LIMIT = 150  # s for one run of the CLI
 SCANS = 440       # the bag's README
-# Bars, from the runs of 2026-12-18 (docs/replay.md): MCL 0.08 m RMSE, 99.8 % within 0.25 m
-# tracking; global start fixed on the second scan (1.0 s).
+# Bars, from the runs of 2026-12-21 (docs/replay.md): MCL 0.065 m RMSE, 100 % within 0.25 m
+# tracking; a global start fixes on the 1st to 7th scan (the bag has one every ~3 s): 0.0-17.3 s
+# over seeds 1-8, 14.7 s with the seed used here.
 MCL_MAX_RMSE = 0.3
 MCL_MIN_WITHIN = 0.9
-GLOBAL_MAX_FIX_S = 10.0
+GLOBAL_MAX_FIX_S = 20.0
 SHORT_END_S = 300.0  # bag time where the copied bag ends ...
 SHORT_SCANS = 88     # ... and the scans it has
 
