@@ -16,6 +16,15 @@ endif()
 
 set(WHEREAMI_WARNINGS -Wall -Wextra)
 
+# AddressSanitizer (with LeakSanitizer) + UndefinedBehaviorSanitizer on everything built here:
+# scripts/whereami test --sanitize, in build folders of its own.
+option(WHEREAMI_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+if(WHEREAMI_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # ---------------------------------------------------------------------------
 # ROS-free core: sees only its own headers and plain libraries, never catkin's include dirs.
 # ---------------------------------------------------------------------------
