@@ -253,7 +253,8 @@ void SensorModel::evaluateFieldProb(const PlanarScan& scan, const ParticleSet& s
   refreshTables(scan.range_max);
   EndPointCells ends(*map_, scan);
   const std::size_t beams = ends.beams(), n = set.size();
-  const bool skipping = params_.do_beamskip && converged;
+  // (No beam, nothing to skip: every particle scores log 1.)
+  const bool skipping = params_.do_beamskip && converged && beams > 0;
   const double independent = params_.independent_beams;
   auto scale = [independent](std::size_t used) {
     return independent > 0.0 && used > 0 ? independent / static_cast<double>(used) : 1.0;

@@ -327,6 +327,20 @@ TEST(BeamSkipping, AllBeamsAreKeptWhenTooManyWouldBeSkipped) {
   for (int i = 0; i < 10; ++i) EXPECT_NEAR(w[i], both, 1e-5);
 }
 
+TEST(BeamSkipping, AScanWithNoBeamScoresEveryParticleAlikeWhileConverged) {
+  // Found by fuzz_laser_scan: every beam of a scan dropped (NaN), the set converged with beam
+  // skipping on, read the empty scratch row (UB: a reference to a null pointer).
+  SkipFixture f;
+  f.scan.range.clear();
+  f.scan.bearing.clear();
+  const SensorModel model(f.params, &f.map);
+  bool log_domain = false;
+  const auto w = evaluate(model, f.scan, f.set, true, &log_domain);
+  ASSERT_EQ(w.size(), f.set.size());
+  for (double v : w) EXPECT_EQ(v, 0.0);  // log 1
+  EXPECT_EQ(model.lastSkippedBeams(), 0u);
+}
+
 TEST(BeamSkipping, OnlyWhenConvergedAndEnabled) {
   SkipFixture f;
   const double both = f.logPz(wallDistance(80)) + f.logPz(wallDistance(50));
