@@ -1,6 +1,8 @@
 #include "whereami/ros/conversions.hpp"
 
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -78,13 +80,20 @@ nav_msgs::OccupancyGrid toOccupancyGridMsg(const map::OccupancyGrid& grid,
 }
 
 map::OccupancyGrid fromOccupancyGridMsg(const nav_msgs::OccupancyGrid& msg) {
-  map::OccupancyGrid grid(static_cast<int>(msg.info.width), static_cast<int>(msg.info.height),
-                          msg.info.resolution, fromPoseMsg(msg.info.origin));
-  if (msg.data.size() != grid.data().size()) {
+  // The sizes are checked before anything is allocated: a message that claims 65535 x 65535
+  // cells and carries a few would otherwise cost 4 GB.
+  const std::uint64_t cells =
+      static_cast<std::uint64_t>(msg.info.width) * static_cast<std::uint64_t>(msg.info.height);
+  if (msg.info.width > static_cast<std::uint32_t>(std::numeric_limits<int>::max()) ||
+      msg.info.height > static_cast<std::uint32_t>(std::numeric_limits<int>::max()) ||
+      msg.data.size() != cells) {
     throw std::invalid_argument("OccupancyGrid message: data has " +
                                 std::to_string(msg.data.size()) + " cells, info says " +
-                                std::to_string(grid.data().size()));
+                                std::to_string(msg.info.width) + " x " +
+                                std::to_string(msg.info.height) + " = " + std::to_string(cells));
   }
+  map::OccupancyGrid grid(static_cast<int>(msg.info.width), static_cast<int>(msg.info.height),
+                          msg.info.resolution, fromPoseMsg(msg.info.origin));
   grid.data() = msg.data;
   return grid;
 }

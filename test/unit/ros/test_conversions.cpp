@@ -66,3 +66,23 @@ TEST(Conversions, MismatchedGridMessageIsRejected) {
   msg.data.assign(4, 0);
   EXPECT_THROW(conv::fromOccupancyGridMsg(msg), std::invalid_argument);
 }
+
+TEST(Conversions, AGridMessageClaimingHugeSizesIsRejectedBeforeAllocating) {
+  // Seen writing fuzz_occupancy_grid: 65535 x 65535 cells claimed, 12 carried, took 4 GB before
+  // the sizes were compared; and a width above INT_MAX wrapped negative.
+  nav_msgs::OccupancyGrid msg;
+  msg.info.width = 65535;
+  msg.info.height = 65535;
+  msg.info.resolution = 0.05f;
+  msg.data.assign(12, 0);
+  try {
+    conv::fromOccupancyGridMsg(msg);
+    FAIL() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("65535 x 65535"), std::string::npos) << e.what();
+  }
+  msg.info.width = 0x80000001u;
+  msg.info.height = 0;
+  msg.data.clear();
+  EXPECT_THROW(conv::fromOccupancyGridMsg(msg), std::invalid_argument);
+}
