@@ -25,6 +25,19 @@ if(WHEREAMI_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# libFuzzer harnesses (fuzz/, scripts/whereami fuzz): clang only; everything built here is
+# instrumented for coverage and checked by ASan + UBSan, the harnesses link libFuzzer's main.
+option(WHEREAMI_FUZZ "Build the libFuzzer harnesses in fuzz/ (clang)" OFF)
+if(WHEREAMI_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "WHEREAMI_FUZZ needs clang (CMAKE_CXX_COMPILER=clang++), not "
+                        "${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # ---------------------------------------------------------------------------
 # ROS-free core: sees only its own headers and plain libraries, never catkin's include dirs.
 # ---------------------------------------------------------------------------
@@ -187,6 +200,21 @@ catkin_install_python(PROGRAMS
   scripts/experiment.py
   scripts/replay.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+if(WHEREAMI_FUZZ)
+  # Parsers of a user's files: no ROS.
+  foreach(target map_yaml map_image world urdf image params)
+    add_executable(fuzz_${target} fuzz/fuzz_${target}.cpp)
+    target_link_libraries(fuzz_${target} whereami_core)
+    target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+  endforeach()
+  # Messages as the nodes receive them.
+  foreach(target laser_scan occupancy_grid)
+    add_executable(fuzz_${target} fuzz/fuzz_${target}.cpp)
+    target_link_libraries(fuzz_${target} whereami_ros)
+    target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+  endforeach()
+endif()
 
 # ---------------------------------------------------------------------------
 # Tests: gtest unit tests of the core (no roscore), rostests of the nodes.
