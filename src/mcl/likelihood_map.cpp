@@ -61,7 +61,8 @@ LikelihoodMap::LikelihoodMap(const map::OccupancyGrid& grid) {
 float LikelihoodMap::obstacleDistanceAt(double x, double y) const {
   double gx, gy;
   toGrid(x, y, &gx, &gy);
-  return obstacleDistance(static_cast<int>(std::floor(gx)), static_cast<int>(std::floor(gy)));
+  if (!(gx >= 0.0 && gy >= 0.0 && gx < width_ && gy < height_)) return -1.0f;  // (before a cast)
+  return obstacleDistance(static_cast<int>(gx), static_cast<int>(gy));
 }
 
 bool LikelihoodMap::contains(double x, double y) const {
@@ -95,8 +96,9 @@ double LikelihoodMap::castRay(double x, double y, double yaw, double max_range) 
   double t = 0.0;
   while (t < t_max) {
     const double qx = px + t * dx, qy = py + t * dy;
-    int cx = static_cast<int>(std::floor(qx)), cy = static_cast<int>(std::floor(qy));
-    if (cx < 0 || cy < 0 || cx >= width_ || cy >= height_) break;
+    // On the grid before the cast: a point far off it (or NaN) does not fit an int.
+    if (!(qx >= 0.0 && qy >= 0.0 && qx < width_ && qy < height_)) break;
+    int cx = static_cast<int>(qx), cy = static_cast<int>(qy);
     float d = free_distance_[index(cx, cy)];
     if (d <= 0.0f) break;
     if (d > 2.0f) {

@@ -238,6 +238,22 @@ TEST(LikelihoodMap, CastRayFromANonFreeCellIsZero) {
   EXPECT_EQ(m.castRay(-5.0, -5.0, 0.0, 5.0), 0.0);
 }
 
+TEST(LikelihoodMap, PointsFarOffTheGridOrNotANumberAreOffItWithoutOverflow) {
+  // Found by fuzz_laser_scan: a laser mount 2.5e299 m out made castRay cast the point's cell
+  // to int first (UB: out of int's range), and obstacleDistanceAt the same. Off the grid.
+  OccupancyGrid g(10, 10, 0.1, Pose2{}, OccupancyGrid::kFree);
+  const LikelihoodMap m(g);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (const double far : {2.5e299, -2.5e299, 1e10, nan}) {
+    EXPECT_EQ(m.castRay(far, 0.5, 0.0, 5.0), 0.0) << far;
+    EXPECT_EQ(m.castRay(0.5, far, 1.0, 5.0), 0.0) << far;
+    EXPECT_LT(m.obstacleDistanceAt(far, 0.5), 0.0f) << far;
+    EXPECT_LT(m.obstacleDistanceAt(0.5, far), 0.0f) << far;
+    EXPECT_FALSE(m.isFreeAt(far, far)) << far;
+  }
+  EXPECT_GT(m.castRay(0.05, 0.5, 0.0, 5.0), 0.9);  // and on the grid as before
+}
+
 TEST(LikelihoodMap, CastRayIsCappedAtMaxRange) {
   OccupancyGrid g(40, 40, 0.1, Pose2{}, OccupancyGrid::kFree);
   fillRect(&g, 30, 0, 30, 39, OccupancyGrid::kOccupied);
