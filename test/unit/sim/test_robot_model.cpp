@@ -98,3 +98,15 @@ TEST(RobotModel, BadInput) {
     no_laser.replace(at, 10, "lidar_link");
   expectError(no_laser, "no link named 'laser_link'");
 }
+
+TEST(RobotModel, TwoRootLinksAreRefused) {
+  // Found by fuzz_urdf (as a leak inside urdfdom, which it leaves half built when it refuses:
+  // scripts/sanitizers/lsan.supp): the camera's optical frame cut loose from its joint makes a
+  // second root. Under the sanitizers this test also proves nothing of ours leaks with it.
+  std::string two_roots = urdf("benchmark");
+  const std::size_t joint = two_roots.find("<joint name=\"camera_optical_joint\"");
+  ASSERT_NE(joint, std::string::npos);
+  const std::size_t end = two_roots.find("</joint>", joint);
+  two_roots.erase(joint, end + 8 - joint);
+  expectError(two_roots, "URDF does not parse");
+}
