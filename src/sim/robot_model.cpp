@@ -4,6 +4,7 @@
 #include <console_bridge/console.h>
 #include <urdf_parser/urdf_parser.h>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -73,10 +74,41 @@ class Tree {
 
 }  // namespace
 
+namespace {
+
+/// The line (from 1) of the first '%' outside XML comments; 0 when there is none.
+int percentLine(const std::string& xml) {
+  int line = 1;
+  for (std::size_t i = 0; i < xml.size(); ++i) {
+    if (xml.compare(i, 4, "<!--") == 0) {
+      const std::size_t end = xml.find("-->", i + 4);
+      const std::size_t stop = end == std::string::npos ? xml.size() : end + 3;
+      line += static_cast<int>(std::count(xml.begin() + static_cast<std::ptrdiff_t>(i),
+                                          xml.begin() + static_cast<std::ptrdiff_t>(stop), '\n'));
+      i = stop - 1;
+      continue;
+    }
+    if (xml[i] == '\n') ++line;
+    if (xml[i] == '%') return line;
+  }
+  return 0;
+}
+
+}  // namespace
+
 RobotModel parseRobotModel(const std::string& urdf_xml, const std::string& source,
                            const RobotModelNames& names) {
   if (urdf_xml.find_first_not_of(" \t\r\n") == std::string::npos) {
     throw RobotModelError(source, "empty robot description");
+  }
+  // urdfdom 3.0 hands its error messages, which quote names and values from the description,
+  // to console_bridge as printf formats: a '%' in one (a joint named "camera_joi%nt") makes it
+  // write through a garbage pointer and crash (found by fuzz_urdf). No URDF needs a '%' outside
+  // a comment, so it is refused before urdfdom sees it.
+  if (const int line = percentLine(urdf_xml)) {
+    throw RobotModelError(source, "a '%' at line " + std::to_string(line) +
+                                      ": urdfdom takes it for a printf format in its error "
+                                      "messages (and crashes); remove it");
   }
   urdf::ModelInterfaceSharedPtr model;
   {

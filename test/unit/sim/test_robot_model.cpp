@@ -1,6 +1,7 @@
 // URDF -> RobotModel for both shipped robots, and the errors for unusable URDFs.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -109,4 +110,19 @@ TEST(RobotModel, TwoRootLinksAreRefused) {
   const std::size_t end = two_roots.find("</joint>", joint);
   two_roots.erase(joint, end + 8 - joint);
   expectError(two_roots, "URDF does not parse");
+}
+
+TEST(RobotModel, APercentSignOutsideCommentsIsRefusedBeforeUrdfdomSeesIt) {
+  // Found by fuzz_urdf: a joint named "camera_joi%nt" crashed urdfdom 3.0, which hands its
+  // error messages (quoting the names) to console_bridge as printf formats.
+  std::string bad = urdf("benchmark");
+  const std::size_t at = bad.find("camera_joint");
+  ASSERT_NE(at, std::string::npos);
+  bad.replace(at, 12, "camera_joi%nt");
+  const int line = 1 + static_cast<int>(std::count(bad.begin(), bad.begin() + at, '\n'));
+  expectError(bad, "a '%' at line " + std::to_string(line));
+  // In a comment it is harmless, and kept.
+  std::string commented = urdf("benchmark");
+  commented.insert(commented.find("<robot"), "<!-- 100% of the robot -->\n");
+  EXPECT_NO_THROW(parseRobotModel(commented, "robot.urdf"));
 }
