@@ -94,6 +94,35 @@ int percentLine(const std::string& xml) {
   return 0;
 }
 
+/// The line (from 1) of the first byte that is not part of a well-formed UTF-8 sequence; 0
+/// when the text is valid UTF-8 (ASCII is).
+int invalidUtf8Line(const std::string& text) {
+  int line = 1;
+  const std::size_t n = text.size();
+  for (std::size_t i = 0; i < n;) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c == '\n') ++line;
+    std::size_t len = 0;
+    if (c < 0x80) {
+      len = 1;
+    } else if (c >= 0xC2 && c <= 0xDF) {
+      len = 2;
+    } else if (c >= 0xE0 && c <= 0xEF) {
+      len = 3;
+    } else if (c >= 0xF0 && c <= 0xF4) {
+      len = 4;
+    } else {
+      return line;
+    }
+    if (i + len > n) return line;
+    for (std::size_t k = 1; k < len; ++k) {
+      if ((static_cast<unsigned char>(text[i + k]) & 0xC0) != 0x80) return line;
+    }
+    i += len;
+  }
+  return 0;
+}
+
 }  // namespace
 
 RobotModel parseRobotModel(const std::string& urdf_xml, const std::string& source,
@@ -105,6 +134,12 @@ RobotModel parseRobotModel(const std::string& urdf_xml, const std::string& sourc
   // to console_bridge as printf formats: a '%' in one (a joint named "camera_joi%nt") makes it
   // write through a garbage pointer and crash (found by fuzz_urdf). No URDF needs a '%' outside
   // a comment, so it is refused before urdfdom sees it.
+  // TinyXML 2.6 (under urdfdom) skips a UTF-8 lead byte's whole sequence length, and one near
+  // the end of the text reads past it (found by fuzz_urdf: a heap overflow). Refused first.
+  if (const int line = invalidUtf8Line(urdf_xml)) {
+    throw RobotModelError(source, "not valid UTF-8 at line " + std::to_string(line) +
+                                      " (a URDF is XML text)");
+  }
   if (const int line = percentLine(urdf_xml)) {
     throw RobotModelError(source, "a '%' at line " + std::to_string(line) +
                                       ": urdfdom takes it for a printf format in its error "

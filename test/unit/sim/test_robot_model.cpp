@@ -126,3 +126,21 @@ TEST(RobotModel, APercentSignOutsideCommentsIsRefusedBeforeUrdfdomSeesIt) {
   commented.insert(commented.find("<robot"), "<!-- 100% of the robot -->\n");
   EXPECT_NO_THROW(parseRobotModel(commented, "robot.urdf"));
 }
+
+TEST(RobotModel, TextThatIsNotUtf8IsRefusedBeforeTinyXmlReadsPastIt) {
+  // Found by fuzz_urdf: a 4-byte UTF-8 lead byte (0xF4) two bytes before the end made TinyXML
+  // 2.6 read past the text (ASan: heap-buffer-overflow in TiXmlBase::ReadName).
+  std::string bad = urdf("benchmark");
+  const std::size_t end = bad.rfind("</robot>");
+  ASSERT_NE(end, std::string::npos);
+  bad.erase(end);
+  bad += "robo\xf4 \n";
+  const int lines = 1 + static_cast<int>(std::count(bad.begin(), bad.end() - 3, '\n'));
+  expectError(bad, "not valid UTF-8 at line " + std::to_string(lines));
+  expectError("<robot name='r\xc3'/>", "not valid UTF-8 at line 1");  // cut short
+  expectError("<robot name='\xc0\xaf'/>", "not valid UTF-8");         // overlong
+  // Well-formed UTF-8 (a name in Greek, in a comment) is fine.
+  std::string greek = urdf("benchmark");
+  greek.insert(greek.find("<robot"), "<!-- \xce\xb1\xce\xb2 -->\n");
+  EXPECT_NO_THROW(parseRobotModel(greek, "robot.urdf"));
+}
