@@ -58,24 +58,29 @@ LikelihoodMap::LikelihoodMap(const map::OccupancyGrid& grid) {
   }
 }
 
-float LikelihoodMap::obstacleDistanceAt(double x, double y) const {
+bool LikelihoodMap::cellAt(double x, double y, int* cx, int* cy) const {
   double gx, gy;
   toGrid(x, y, &gx, &gy);
-  if (!(gx >= 0.0 && gy >= 0.0 && gx < width_ && gy < height_)) return -1.0f;  // (before a cast)
-  return obstacleDistance(static_cast<int>(gx), static_cast<int>(gy));
+  // On the grid before the cast: a point far off it (or NaN) does not fit an int.
+  if (!(gx >= 0.0 && gy >= 0.0 && gx < width_ && gy < height_)) return false;
+  *cx = static_cast<int>(gx);
+  *cy = static_cast<int>(gy);
+  return true;
+}
+
+float LikelihoodMap::obstacleDistanceAt(double x, double y) const {
+  int cx, cy;
+  return cellAt(x, y, &cx, &cy) ? obstacleDistance(cx, cy) : -1.0f;
 }
 
 bool LikelihoodMap::contains(double x, double y) const {
-  double gx, gy;
-  toGrid(x, y, &gx, &gy);
-  return gx >= 0.0 && gy >= 0.0 && gx < width_ && gy < height_;
+  int cx, cy;
+  return cellAt(x, y, &cx, &cy);
 }
 
 bool LikelihoodMap::isFreeAt(double x, double y) const {
-  double gx, gy;
-  toGrid(x, y, &gx, &gy);
-  if (!(gx >= 0.0 && gy >= 0.0 && gx < width_ && gy < height_)) return false;
-  return isFree(static_cast<int>(gx), static_cast<int>(gy));
+  int cx, cy;
+  return cellAt(x, y, &cx, &cy) && isFree(cx, cy);
 }
 
 double LikelihoodMap::castRay(double x, double y, double yaw, double max_range) const {

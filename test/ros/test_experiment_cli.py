@@ -97,11 +97,9 @@ class ExperimentCli(unittest.TestCase):
             self.assertEqual(rc, 0, text)
             row = results.read_results(os.path.join(d, "results.csv"))[0]
             self.assertEqual(row["outcome"], "reached", text)
-            with open(os.path.join(d, row["trajectory"]), newline="") as f:
-                samples = [(float(r["t"]), tuple(float(r[k]) for k in ("true_x", "true_y",
-                                                                        "true_yaw")),
-                            tuple(float(r[k]) for k in ("est_x", "est_y", "est_yaw"))
-                            if r["est_x"] else None) for r in csv.DictReader(f)]
+            samples = [(r["t"], (r["true_x"], r["true_y"], r["true_yaw"]),
+                        None if r["est_x"] is None else (r["est_x"], r["est_y"], r["est_yaw"]))
+                       for r in results.read_trajectory(os.path.join(d, row["trajectory"]))]
             traj_rmse, traj_max = metrics.error_stats(samples)
             self.assertAlmostEqual(traj_rmse, row["rmse_pos_m"], delta=1e-3)
             self.assertAlmostEqual(traj_max, row["max_pos_err_m"], delta=1e-3)

@@ -60,6 +60,8 @@ class LikelihoodMap {
   }
   bool isFreeAt(double x, double y) const;
   bool contains(double x, double y) const;
+  /// The grid-frame cell of map-frame (x, y); false (and no cell) off the grid or for NaN.
+  bool cellAt(double x, double y, int* cx, int* cy) const;
 
   /// Range (m) from map-frame point (x, y) along map-frame `yaw` to the first cell that is not
   /// free (or the grid's edge), capped at `max_range`; 0 when the point itself is not free.
