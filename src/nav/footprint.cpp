@@ -219,19 +219,12 @@ std::uint8_t footprintCost(const Costmap& costmap, const Footprint& footprint,
 
 int footprintLethalCells(const Costmap& costmap, const Footprint& footprint,
                          const geometry::Pose2& pose) {
-  const Footprint f = transformed(footprint, pose);
-  int count = 0, px = 0, py = 0;
-  for (std::size_t i = 0; i <= f.size(); ++i) {
-    int cx, cy;
-    costmap.worldToCellUnbounded(f[i % f.size()].x, f[i % f.size()].y, &cx, &cy);
-    if (i > 0) {
-      traceLine(px, py, cx, cy, [&](int x, int y) {
-        if (!(x == px && y == py) && costmap.get(x, y, kNoInformation) >= kLethal) ++count;
-        return true;
-      });
-    }
-    px = cx;
-    py = cy;
+  // The whole area, not the outline: backing a robot out of an obstacle it is pressed into
+  // takes its area out of it monotonically, while the outline's sides can cross more of the
+  // obstacle's cells than its front did (and a robot stuck in a mark would never get out).
+  int count = 0;
+  for (const auto& [x, y] : footprintCells(costmap, footprint, pose)) {
+    if (costmap.get(x, y, kNoInformation) >= kLethal) ++count;
   }
   return count;
 }

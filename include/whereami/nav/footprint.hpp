@@ -54,8 +54,8 @@ Footprint transformed(const Footprint& footprint, const geometry::Pose2& pose);
 std::uint8_t footprintCost(const Costmap& costmap, const Footprint& footprint,
                            const geometry::Pose2& pose, std::uint8_t outside = kLethal);
 
-/// How many cells under the footprint's outline at `pose` are lethal or unknown (how deep a
-/// robot that already touches an obstacle is in it).
+/// How many cells the footprint covers at `pose` (outline and interior, on the grid) are
+/// lethal or unknown: how deep a robot that already touches an obstacle is in it.
 int footprintLethalCells(const Costmap& costmap, const Footprint& footprint,
                          const geometry::Pose2& pose);
 

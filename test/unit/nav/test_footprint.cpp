@@ -100,3 +100,33 @@ TEST(Footprint, CostUnderTheOutlineAndCellsUnderTheWhole) {
     EXPECT_LE(std::fabs(py - 0.01), 0.1 + 0.05);
   }
 }
+
+// A robot pressed into an obstacle, as when the odometry slips on against something only the
+// bumper felt and the robot's costmap pose runs on over the bumper's mark: backing straight
+// out must take it out step by step. Counted on the outline, a mark lying inside the
+// footprint is crossed by its sides only, and backing brings the whole front edge onto it: the
+// count rose, and the robot was held where it was.
+TEST(Footprint, LethalDepthFallsAsARobotBacksOutOfAnObstacle) {
+  const nav::Footprint box = {{-0.3, -0.15}, {0.3, -0.15}, {0.3, 0.15}, {-0.3, 0.15}};
+  nav::Costmap c(80, 80, 0.05, -2.0, -2.0, 0);
+  for (int y = 0; y < c.height(); ++y) {
+    for (int x = 0; x < c.width(); ++x) {
+      double px, py;
+      c.cellCentre(x, y, &px, &py);
+      // a strip 0.1 m deep, wider than the robot, inside its front half
+      if (px >= 0.1 && px <= 0.2 && std::fabs(py) <= 0.3) c.at(x, y) = nav::kLethal;
+    }
+  }
+  const double x0 = 0.013;  // off the cell boundaries
+  int previous = nav::footprintLethalCells(c, box, {x0, 0.0, 0.0});
+  EXPECT_GE(previous, 2 * 6) << "the strip under the front half";
+  for (double back = 0.02; back <= 0.3 + 1e-9; back += 0.02) {
+    const int depth = nav::footprintLethalCells(c, box, {x0 - back, 0.0, 0.0});
+    EXPECT_LE(depth, previous) << "backed " << back << " m";
+    previous = depth;
+  }
+  EXPECT_EQ(nav::footprintLethalCells(c, box, {x0 - 0.3, 0.0, 0.0}), 0) << "out";
+  // Unknown cells count as deep as lethal ones.
+  nav::Costmap u(40, 40, 0.05, -1.0, -1.0, nav::kNoInformation);
+  EXPECT_GT(nav::footprintLethalCells(u, box, {0.0, 0.0, 0.0}), 0);
+}
