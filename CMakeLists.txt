@@ -54,6 +54,7 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 
 add_library(whereami_core STATIC
   src/util/yaml_file.cpp
+  src/util/time_scale.cpp
   src/map/occupancy_grid.cpp
   src/map/map_loader.cpp
   src/map/distance_transform.cpp
@@ -237,7 +238,8 @@ if(CATKIN_ENABLE_TESTING)
     test/unit/sim/test_physics.cpp
     test/unit/sim/test_diff_drive.cpp
     test/unit/sim/test_simulator.cpp
-    test/unit/sim/test_camera_renderer.cpp)
+    test/unit/sim/test_camera_renderer.cpp
+    test/unit/sim/test_time_scale.cpp)
   whereami_core_gtest(test_mcl
     test/unit/mcl/test_motion_model.cpp
     test/unit/mcl/test_likelihood_map.cpp

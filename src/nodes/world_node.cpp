@@ -18,14 +18,17 @@
 #include <whereami/Teleport.h>
 
 #include <cmath>
+#include <cstdio>
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <string>
 
 #include "whereami/ros/conversions.hpp"
 #include "whereami/sim/camera_renderer.hpp"
 #include "whereami/sim/simulator.hpp"
 #include "whereami/sim/world.hpp"
+#include "whereami/util/time_scale.hpp"
 
 namespace {
 
@@ -113,6 +116,13 @@ class WorldNode {
     render_unsubscribed_ = pnh_.param("render_unsubscribed", false);
     exit_after_ = pnh_.param("exit_after", 0.0);
     if (!(real_time_factor_ >= 0.0)) return fail("~real_time_factor", "must be >= 0");
+    // A slow build (the sanitizers') runs every paced world slower by WHEREAMI_TIME_SCALE.
+    try {
+      time_scale_ = whereami::util::timeScaleFromEnvironment();
+    } catch (const std::exception& e) {
+      std::cerr << "world: error: " << e.what() << std::endl;
+      return false;
+    }
     if (!(clock_rate_ > 0.0)) return fail("~clock_rate", "must be positive");
     if (!readScript()) return false;
 
@@ -159,11 +169,15 @@ class WorldNode {
     teleport_srv_ = pnh_.advertiseService("teleport", &WorldNode::onTeleport, this);
     reset_srv_ = pnh_.advertiseService("reset_world", &WorldNode::onReset, this);
     publishContacts();
+    char scaled[64] = "";
+    if (time_scale_ < 1.0 && real_time_factor_ > 0.0) {
+      std::snprintf(scaled, sizeof scaled, " x %g (WHEREAMI_TIME_SCALE)", time_scale_);
+    }
     ROS_INFO(
         "world: robot '%s' in %s (%zu solids), spawn (%.2f, %.2f, %.2f), seed %llu, "
-        "real_time_factor %g",
+        "real_time_factor %g%s",
         robot.name.c_str(), world_path.c_str(), scene_.solids.size(), spawn.x, spawn.y, spawn.yaw,
-        static_cast<unsigned long long>(p.seed), real_time_factor_);
+        static_cast<unsigned long long>(p.seed), real_time_factor_, scaled);
     return true;
   }
 
@@ -195,7 +209,7 @@ class WorldNode {
       if (real_time_factor_ > 0.0) {
         const double sim_elapsed = sim_->time() - pace_sim_origin;
         const ros::WallTime target =
-            pace_origin + ros::WallDuration(sim_elapsed / real_time_factor_);
+            pace_origin + ros::WallDuration(sim_elapsed / (real_time_factor_ * time_scale_));
         const ros::WallTime now = ros::WallTime::now();
         if (target > now) {
           (target - now).sleep();
@@ -425,7 +439,7 @@ class WorldNode {
   std::unique_ptr<sim::CameraRenderer> camera_;
   bool camera_enabled_ = true;
   bool publish_truth_tf_ = false, render_unsubscribed_ = false;
-  double real_time_factor_ = 1.0, clock_rate_ = 200.0, exit_after_ = 0.0;
+  double real_time_factor_ = 1.0, time_scale_ = 1.0, clock_rate_ = 200.0, exit_after_ = 0.0;
   std::uint64_t clock_every_ = 1;
   Script script_;
   std::uint64_t published_collisions_ = 0;

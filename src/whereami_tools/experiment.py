@@ -20,6 +20,7 @@ import time
 
 import yaml
 
+from whereami_tools import pace
 from whereami_tools import results as results_mod
 from whereami_tools.maps import GridMap, MapError
 
@@ -216,7 +217,8 @@ class Runner:
                              else os.path.join(self.out, traj_rel), record=not screenshots)
         if screenshots:
             cmd.append("screenshots:=%s" % screenshots)
-        wall_limit = self.cfg["time_limit"] / max(self.cfg["real_time_factor"], 0.5) * 2 + 180
+        wall_limit = pace.wall(
+            self.cfg["time_limit"] / max(self.cfg["real_time_factor"], 0.5) * 2 + 180)
         wall0 = time.time()
         with open(log_path, "w") as log:
             proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env,

@@ -26,7 +26,7 @@ from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.msg import Odometry
 from std_srvs.srv import Empty
 
-from whereami_tools import metrics
+from whereami_tools import metrics, pace
 from whereami_tools.results import write_trajectory
 
 SAMPLE_PERIOD = 0.1  # s of sim time between trajectory samples
@@ -115,6 +115,7 @@ class Trial:
 
     # -- helpers -----------------------------------------------------------------------------
     def wait(self, condition, what, wall_timeout=60.0):
+        wall_timeout = pace.wall(wall_timeout)  # a slowed world needs longer
         t0 = time.time()
         while not condition():
             if rospy.is_shutdown():

@@ -9,8 +9,9 @@ import rospy
 from geometry_msgs.msg import Twist
 # Poses: the project's one definition, re-exported for the tests.
 from whereami_tools.metrics import angle_diff, pose_of, relative, yaw_of  # noqa: F401
+from whereami_tools.pace import wall
 
-WALL_TIMEOUT = 60.0  # s of wall time for any one condition
+WALL_TIMEOUT = wall(60.0)  # s of wall time for any one condition (more in a slowed build)
 
 
 class Recorder:

@@ -13,9 +13,9 @@ import unittest
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, os.path.join(ROOT, "src"))
-from whereami_tools import results  # noqa: E402
+from whereami_tools import pace, results  # noqa: E402
 
-WALL_LIMIT = 600  # s for one run of the CLI
+WALL_LIMIT = pace.wall(600)  # s for one run of the CLI (more in a slowed build)
 
 
 def experiment(out, *args):

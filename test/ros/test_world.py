@@ -166,12 +166,13 @@ class WorldTest(unittest.TestCase):
         self.assertLessEqual(gap, 0.01, "front %.4f stopped %.4f m short of the wall at %.4f"
                              % (front, gap, wall))
 
-    def run_world_expecting_error(self, args, ns="bad_world"):
+    def run_world_expecting_error(self, args, ns="bad_world", env=None):
         """Run the world binary with `args`; it must exit 1 with one line on stderr, returned."""
         binary = roslib.packages.find_node("whereami", "world")[0]
         p = subprocess.run([binary] + args + ["__name:=world", "__ns:=/" + ns],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                           universal_newlines=True, timeout=WALL_TIMEOUT)
+                           universal_newlines=True, timeout=WALL_TIMEOUT,
+                           env=dict(os.environ, **(env or {})))
         self.assertEqual(p.returncode, 1, p.stderr)
         lines = p.stderr.strip().splitlines()
         self.assertEqual(len(lines), 1, p.stderr)
@@ -550,6 +551,12 @@ class WorldTest(unittest.TestCase):
         line = self.run_world_expecting_error(["_world:=" + broken])
         self.assertIn(broken, line)
         self.assertIn("'resolution'", line)
+
+    def test_15_bad_time_scale_exits_with_one_line(self):
+        line = self.run_world_expecting_error(["_world:=" + rospy.get_param("world/world")],
+                                              env={"WHEREAMI_TIME_SCALE": "3"})
+        self.assertIn("WHEREAMI_TIME_SCALE='3'", line)
+        self.assertIn("(0, 1]", line)
 
 
 if __name__ == "__main__":

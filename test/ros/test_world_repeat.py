@@ -11,8 +11,9 @@ import rospy
 import rostest
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import LaserScan
+from whereami_tools.pace import wall
 
-TIMEOUT = 60.0
+TIMEOUT = wall(60.0)
 SCRIPT_END = 10.0  # s of sim time the script lasts
 
 
