@@ -61,8 +61,11 @@ std::uint64_t pack(std::int64_t ix, std::int64_t iy, std::int64_t iyaw) {
 std::uint64_t binKey(double x, double y, double yaw, const BinSize& size) {
   const int ny = yawBins(size);
   // Yaw bins partition the full turn, so a hypothesis facing west is one bin, not two.
-  double a = std::fmod(yaw + M_PI, 2.0 * M_PI);
-  if (a < 0.0) a += 2.0 * M_PI;
+  double a = yaw + M_PI;
+  if (!(a >= 0.0 && a < 2.0 * M_PI)) {  // in range, fmod would give a itself: the same bits
+    a = std::fmod(a, 2.0 * M_PI);
+    if (a < 0.0) a += 2.0 * M_PI;
+  }
   int iyaw = static_cast<int>(a / (2.0 * M_PI) * ny);
   if (iyaw >= ny) iyaw = ny - 1;
   return pack(static_cast<std::int64_t>(std::floor(x / size.x)),

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 namespace whereami::mcl {
 
@@ -54,15 +55,33 @@ std::size_t kldSampleCount(const ParticleSet& set, const KldParams& params, Rng&
   int bits = 0;
   while ((std::size_t{1} << bits) < hi) ++bits;
   const double u0 = uniform(rng, 0.0, 1.0);
+  // The particle under a tooth: the first i with cdf[i] >= u. For the usual sizes, every
+  // tooth's in one pass over the teeth in order (they rise with their number), which finds
+  // what a binary search per tooth would, without its cache misses; a max_particles far above
+  // the set's size (most teeth never drawn) keeps the binary search.
+  const auto tooth_u = [&](std::size_t tooth) {
+    return (static_cast<double>(tooth) + u0) / static_cast<double>(hi) * sum;
+  };
+  std::vector<std::uint32_t> under;
+  if (hi <= std::max<std::size_t>(65536, 4 * set.size())) {
+    under.resize(hi);
+    for (std::size_t tooth = 0, i = 0; tooth < hi; ++tooth) {
+      const double u = tooth_u(tooth);
+      while (i < set.size() && cdf[i] < u) ++i;
+      under[tooth] = static_cast<std::uint32_t>(std::min(i, set.size() - 1));
+    }
+  }
+  const auto particle_under = [&](std::size_t tooth) -> std::size_t {
+    if (!under.empty()) return under[tooth];
+    const auto it = std::lower_bound(cdf.begin(), cdf.end(), tooth_u(tooth));
+    return std::min(static_cast<std::size_t>(it - cdf.begin()), set.size() - 1);
+  };
   std::size_t count = 0, k_cached = 0;
   double needed = 0.0;
   for (std::size_t m = 0; m < (std::size_t{1} << bits) && count < hi; ++m) {
     const std::size_t tooth = reverseBits(m, bits);
     if (tooth >= hi) continue;
-    const double u = (static_cast<double>(tooth) + u0) / static_cast<double>(hi) * sum;
-    std::size_t i =
-        static_cast<std::size_t>(std::lower_bound(cdf.begin(), cdf.end(), u) - cdf.begin());
-    if (i >= set.size()) i = set.size() - 1;
+    const std::size_t i = particle_under(tooth);
     bins->insert(binKey(set.x[i], set.y[i], set.yaw[i], params.bins));
     ++count;
     if (bins->size() != k_cached) {

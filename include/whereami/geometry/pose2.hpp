@@ -9,7 +9,11 @@ namespace whereami::geometry {
 
 /// Wrap an angle to (-pi, pi].
 inline double normalizeAngle(double a) {
-  a = std::fmod(a + M_PI, 2.0 * M_PI);
+  const double s = a + M_PI;
+  // Already in range (nearly always): fmod(s, 2 pi) is s itself, so skipping it gives the
+  // same bits, at a fraction of fmod's cost.
+  if (s > 0.0 && s < 2.0 * M_PI) return s - M_PI;
+  a = std::fmod(s, 2.0 * M_PI);
   if (a <= 0.0) a += 2.0 * M_PI;
   return a - M_PI;
 }
