@@ -51,10 +51,12 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+find_package(Threads REQUIRED)  # the MCL's thread pool
 
 add_library(whereami_core STATIC
   src/util/yaml_file.cpp
   src/util/time_scale.cpp
+  src/util/thread_pool.cpp
   src/map/occupancy_grid.cpp
   src/map/map_loader.cpp
   src/map/distance_transform.cpp
@@ -66,6 +68,7 @@ add_library(whereami_core STATIC
   src/sim/laser.cpp
   src/sim/simulator.cpp
   src/sim/camera_renderer.cpp
+  src/mcl/random.cpp
   src/mcl/particle_set.cpp
   src/mcl/motion_model.cpp
   src/mcl/likelihood_map.cpp
@@ -97,7 +100,7 @@ target_include_directories(whereami_core PUBLIC
 target_include_directories(whereami_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_include_directories(whereami_core SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
 target_link_libraries(whereami_core
-  PUBLIC yaml-cpp ${OpenCV_LIBS} Eigen3::Eigen
+  PUBLIC yaml-cpp ${OpenCV_LIBS} Eigen3::Eigen Threads::Threads
   PRIVATE PkgConfig::BULLET PkgConfig::URDFDOM PkgConfig::OSMESA)
 target_link_libraries(whereami_core PRIVATE ${OMPL_LIBRARIES})
 target_compile_options(whereami_core PRIVATE ${WHEREAMI_WARNINGS})
@@ -247,7 +250,9 @@ if(CATKIN_ENABLE_TESTING)
     test/unit/mcl/test_kld.cpp
     test/unit/mcl/test_resampling.cpp
     test/unit/mcl/test_clustering.cpp
-    test/unit/mcl/test_mcl.cpp)
+    test/unit/mcl/test_mcl.cpp
+    test/unit/mcl/test_thread_pool.cpp
+    test/unit/mcl/test_random.cpp)
   whereami_core_gtest(test_ekf
     test/unit/ekf/test_kalman.cpp
     test/unit/ekf/test_pose_ekf.cpp

@@ -3,14 +3,18 @@
 // subsampled by buildPlanarScan). Particles are spread either "local" (N(pose, 0.3 m, 0.3 rad),
 // a tracking filter) or "global" (uniform over free space: cache-unfriendly lookups).
 //  - LikelihoodField/<particles>/<global>: SensorModel::evaluate, likelihood_field; target
-//    <= 1 ms at 5,000 particles x 60 beams on one core, and linear in the particle count: the
-//    counter per_beam (seconds per particle-beam, e.g. "2n" = 2 ns) must not grow at 100,000.
+//    <= 0.5 ms at 5,000 particles x 60 beams on one core (100,000: <= 10 ms), and linear in
+//    the particle count: the counter per_beam (seconds per particle-beam, e.g. "2n" = 2 ns)
+//    must not grow at 100,000.
 //  - LikelihoodFieldProb/...: the same for likelihood_field_prob (no beam skipping).
 //  - Beam/5000/<global>: the beam model (ray casts through the distance field), per_beam too.
 //  - SystematicResample/<particles>, KldSampleCount/<particles>/<global>: resampling a set
 //    weighted by the likelihood-field model (KLD max_particles = the set's size).
 //  - DistanceField: LikelihoodMap construction (distance transforms, free-cell list) for a
 //    synthetic 1600 x 1200 map at 0.05 m (border walls and seeded random boxes).
+//  - SensorUpdateThreads/LikelihoodFieldProb/100000/<threads>: the same on a ThreadPool of 1
+//    and 2 threads, wall time; target: 2 threads at least 1.8x faster than 1 on 2 cores.
+//  - MotionSample/5000, ClusterEstimate/5000: the update's other parts.
 //  - MclUpdate: one Mcl::update cycle (motion sampling, likelihood_field correction, KLD
 //    resampling, clustered estimate) of a 5,000-particle set initialised around the pose (the
 //    re-initialisation between cycles is not timed); particles_out is the resampled count.
@@ -28,10 +32,13 @@
 #include "whereami/mcl/kld.hpp"
 #include "whereami/mcl/likelihood_map.hpp"
 #include "whereami/mcl/mcl.hpp"
+#include "whereami/mcl/motion_model.hpp"
+#include "whereami/mcl/clustering.hpp"
 #include "whereami/mcl/particle_set.hpp"
 #include "whereami/mcl/random.hpp"
 #include "whereami/mcl/resampling.hpp"
 #include "whereami/mcl/sensor_model.hpp"
+#include "whereami/util/thread_pool.hpp"
 
 namespace {
 
@@ -142,6 +149,33 @@ BENCHMARK_CAPTURE(SensorUpdate, Beam, LaserModelType::kBeam)
     ->ArgsProduct({{5000}, {0, 1}})
     ->Unit(benchmark::kMillisecond);
 
+// The same on a thread pool: wall time (the workers' CPU is not the caller's), 1 and 2 threads.
+void SensorUpdateThreads(benchmark::State& state, LaserModelType type) {
+  const auto n = static_cast<std::size_t>(state.range(0));
+  const int threads = static_cast<int>(state.range(1));
+  const Arena& a = arena();
+  const ParticleSet set = spread(n, false, 11);
+  LaserModelParams lp;
+  lp.type = type;
+  SensorModel model(lp, &a.map);
+  whereami::util::ThreadPool pool(threads);
+  model.setThreadPool(&pool);
+  std::vector<double> likelihood, mean_pz;
+  bool log_domain = false;
+  model.evaluate(a.scan, set, false, &likelihood, &log_domain, &mean_pz);
+  for (auto _ : state) {
+    model.evaluate(a.scan, set, false, &likelihood, &log_domain, &mean_pz);
+    benchmark::DoNotOptimize(likelihood.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(n));
+}
+BENCHMARK_CAPTURE(SensorUpdateThreads, LikelihoodFieldProb, LaserModelType::kLikelihoodFieldProb)
+    ->ArgNames({"particles", "threads"})
+    ->ArgsProduct({{100000}, {1, 2}})
+    ->UseRealTime()
+    ->Unit(benchmark::kMicrosecond);
+
 void SystematicResample(benchmark::State& state) {
   const auto n = static_cast<std::size_t>(state.range(0));
   const ParticleSet in = weighted(n, false, 13);
@@ -181,6 +215,39 @@ BENCHMARK(KldSampleCount)
     ->ArgNames({"particles", "global"})
     ->ArgsProduct({{5000, 100000}, {0, 1}})
     ->Unit(benchmark::kMicrosecond);
+
+// The parts of one update besides the sensor model, at 5,000 particles: sampling the motion
+// model for a 0.2 m step (diff-corrected, the default), and clustering the set for the estimate.
+void MotionSample(benchmark::State& state) {
+  const auto n = static_cast<std::size_t>(state.range(0));
+  const ParticleSet start = spread(n, false, 37);
+  ParticleSet set = start;
+  MotionModelParams mp;  // defaults
+  Rng rng(41);
+  const Pose2 from{0.0, 0.0, 0.0}, to{0.2, 0.01, 0.05};
+  for (auto _ : state) {
+    sampleMotion(mp, from, to, &set, rng);
+    benchmark::DoNotOptimize(set.x.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(n));
+}
+BENCHMARK(MotionSample)->ArgName("particles")->Arg(5000)->Unit(benchmark::kMicrosecond);
+
+void ClusterEstimate(benchmark::State& state) {
+  const auto n = static_cast<std::size_t>(state.range(0));
+  const ParticleSet set = weighted(n, false, 43);
+  BinSet bins;
+  std::size_t clusters = 0;
+  for (auto _ : state) {
+    const auto c = clusterParticles(set, KldParams{}.bins, &bins);
+    clusters = c.size();
+    benchmark::DoNotOptimize(c.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(n));
+  state.counters["clusters"] = static_cast<double>(clusters);
+}
+BENCHMARK(ClusterEstimate)->ArgName("particles")->Arg(5000)->Unit(benchmark::kMicrosecond);
 
 // 1600 x 1200 cells of 0.05 m: free inside walls on the border, and seeded random boxes.
 OccupancyGrid syntheticMap() {

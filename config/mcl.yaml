@@ -68,3 +68,4 @@ initial_cov_aa: 0.06853892    # [rad^2] ((pi/12)^2)
 use_map_topic: true           # subscribe to map (true) or call the static_map service once (false, amcl's default)
 first_map_only: false         # ignore maps after the first
 seed: 1                       # random seed: the same seed and inputs give the same particles
+threads: 1                    # threads scoring the particles (1-64); results are the same bits for any count

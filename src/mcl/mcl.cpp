@@ -46,6 +46,9 @@ void validate(const MclParams& p) {
   if (!(f.converged_max_xy_stddev > 0.0) || !(f.converged_max_yaw_stddev > 0.0)) {
     throw std::invalid_argument("converged_max_xy_stddev and converged_max_yaw_stddev must be > 0");
   }
+  if (p.threads < 1 || p.threads > kMaxThreads) {
+    throw std::invalid_argument("threads must be in [1, " + std::to_string(kMaxThreads) + "]");
+  }
   validate(p.motion);
   validate(p.laser);
 }
@@ -69,11 +72,19 @@ std::vector<std::string> limitParticleCounts(FilterParams* f) {
 Mcl::Mcl(const MclParams& params, std::uint64_t seed)
     : params_(params), rng_(seed), sensor_(params.laser, nullptr) {
   validate(params_);
+  if (params_.threads > 1) pool_ = std::make_unique<util::ThreadPool>(params_.threads);
+  sensor_.setThreadPool(pool_.get());
 }
 
 void Mcl::setParams(const MclParams& params) {
   validate(params);
   sensor_.setParams(params.laser);
+  if (params.threads != params_.threads) {
+    sensor_.setThreadPool(nullptr);
+    pool_.reset();
+    if (params.threads > 1) pool_ = std::make_unique<util::ThreadPool>(params.threads);
+    sensor_.setThreadPool(pool_.get());
+  }
   params_ = params;
 }
 
@@ -114,9 +125,9 @@ bool Mcl::initialise(const Pose2& mean, const Eigen::Matrix3d& cov, std::string*
       eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
   const std::size_t n = params_.filter.kld.max_particles;
   particles_.resize(n);
-  std::normal_distribution<double> normal(0.0, 1.0);
   for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d z(normal(rng_), normal(rng_), normal(rng_));
+    const double zx = standardNormal(rng_), zy = standardNormal(rng_), za = standardNormal(rng_);
+    const Eigen::Vector3d z(zx, zy, za);  // drawn in this order, whatever the compiler's
     const Eigen::Vector3d d = root * z;
     particles_.set(i, {mean.x + d.x(), mean.y + d.y(), normalizeAngle(mean.yaw + d.z())}, 0.0);
   }

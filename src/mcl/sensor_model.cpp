@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 
 namespace whereami::mcl {
@@ -132,39 +133,50 @@ double SensorModel::beamProbability(double r, double expected, double range_max)
 void SensorModel::refreshTables(double range_max) const {
   if (!tables_stale_ && table_map_ == map_ && table_range_max_ == range_max) return;
   const auto& dist = map_->obstacleDistances();
-  cube_table_.resize(dist.size());
-  log_table_.resize(dist.size());
-  pz_table_.resize(dist.size());
+  // One entry of 16 bytes per cell, so a beam's end point costs one cache line, and one more
+  // entry past the last cell for end points off the grid (an index, not a branch).
+  terms_.resize(dist.size() + 1);
   for (std::size_t i = 0; i < dist.size(); ++i) {
     const double pz = fieldBeamProbability(dist[i], range_max);
-    cube_table_[i] = static_cast<float>(pz * pz * pz);
-    log_table_[i] = static_cast<float>(std::log(pz));
-    pz_table_[i] = static_cast<float>(pz);
+    terms_[i] = {static_cast<float>(std::log(pz)), static_cast<float>(pz),
+                 static_cast<float>(pz * pz * pz), dist[i]};
   }
   const double outside = fieldBeamProbability(params_.likelihood_max_dist, range_max);
-  pz_outside_ = static_cast<float>(outside);
-  cube_outside_ = static_cast<float>(outside * outside * outside);
-  log_outside_ = static_cast<float>(std::log(outside));
+  terms_.back() = {static_cast<float>(std::log(outside)), static_cast<float>(outside),
+                   static_cast<float>(outside * outside * outside), INFINITY};
   table_map_ = map_;
   table_range_max_ = range_max;
   tables_stale_ = false;
 }
 
+void SensorModel::forEachBlock(std::size_t n, const std::function<void(std::size_t, std::size_t)>&
+                                                  body) const {
+  const std::size_t blocks = (n + kBlock - 1) / kBlock;
+  const auto run = [&](std::size_t b) { body(b * kBlock, std::min(n, (b + 1) * kBlock)); };
+  if (pool_) {
+    pool_->forEachBlock(blocks, run);
+  } else {
+    for (std::size_t b = 0; b < blocks; ++b) run(b);
+  }
+}
+
 void SensorModel::evaluate(const PlanarScan& scan, const ParticleSet& particles, bool converged,
                            std::vector<double>* likelihood, bool* log_domain,
                            std::vector<double>* mean_pz, std::vector<double>* all_beams) const {
-  likelihood->assign(particles.size(),
-                     params_.type == LaserModelType::kLikelihoodFieldProb ? 0.0 : 1.0);
   std::vector<double> unused;
   if (!mean_pz) mean_pz = &unused;
-  mean_pz->assign(particles.size(), 0.0);
   *log_domain = params_.type == LaserModelType::kLikelihoodFieldProb;
   last_skipped_ = 0;
   if (all_beams) all_beams->clear();
   if (!map_ || particles.empty() || scan.range.empty()) {
+    likelihood->assign(particles.size(), *log_domain ? 0.0 : 1.0);
+    mean_pz->assign(particles.size(), 0.0);
     if (all_beams) *all_beams = *likelihood;
     return;
   }
+  // Every particle's entries are written by the model below (in parallel): no serial fill.
+  likelihood->resize(particles.size());
+  mean_pz->resize(particles.size());
   switch (params_.type) {
     case LaserModelType::kLikelihoodField:
       evaluateField(scan, particles, likelihood, mean_pz);
@@ -183,9 +195,16 @@ namespace {
 
 // Where a particle's beams end, as cells of the grid. The end points of the non-max beams are
 // computed once per scan in the base frame (in cells); each particle is placed in the grid's
-// frame once, and each end point then costs a rotation, a translation and a bounds check.
+// frame once, and its end points' cell indices then come out of one loop of single-precision
+// multiply-adds and compares that the compiler vectorises (a cell is 1/20 m: a float's 24 bits
+// place an end point to 1e-3 of a cell across 8,000 cells). An end point off the grid (or a
+// non-finite pose) gets the index `outside`.
 class EndPointCells {
  public:
+  struct Placed {
+    float x, y, c, s;
+  };
+
   EndPointCells(const LikelihoodMap& map, const PlanarScan& scan)
       : w_(map.width()),
         h_(map.height()),
@@ -195,25 +214,39 @@ class EndPointCells {
         os_(std::sin(origin_.yaw)) {
     for (std::size_t j = 0; j < scan.range.size(); ++j) {
       if (scan.range[j] >= scan.range_max) continue;
-      ex_.push_back((scan.origin_x + scan.range[j] * std::cos(scan.bearing[j])) * inv_res_);
-      ey_.push_back((scan.origin_y + scan.range[j] * std::sin(scan.bearing[j])) * inv_res_);
+      ex_.push_back(static_cast<float>(
+          (scan.origin_x + scan.range[j] * std::cos(scan.bearing[j])) * inv_res_));
+      ey_.push_back(static_cast<float>(
+          (scan.origin_y + scan.range[j] * std::sin(scan.bearing[j])) * inv_res_));
     }
   }
   std::size_t beams() const { return ex_.size(); }
+  std::int32_t outside() const { return static_cast<std::int32_t>(w_ * h_); }
 
-  void place(double x, double y, double yaw) {
+  Placed place(double x, double y, double yaw) const {
     const double rx = x - origin_.x, ry = y - origin_.y;
-    px_ = (oc_ * rx + os_ * ry) * inv_res_;
-    py_ = (-os_ * rx + oc_ * ry) * inv_res_;
-    c_ = std::cos(yaw - origin_.yaw);
-    s_ = std::sin(yaw - origin_.yaw);
+    return {static_cast<float>((oc_ * rx + os_ * ry) * inv_res_),
+            static_cast<float>((-os_ * rx + oc_ * ry) * inv_res_),
+            static_cast<float>(std::cos(yaw - origin_.yaw)),
+            static_cast<float>(std::sin(yaw - origin_.yaw))};
   }
-  /// The cell index of beam j's end point for the placed particle; -1 off the grid.
-  std::ptrdiff_t cell(std::size_t j) const {
-    const double gx = px_ + c_ * ex_[j] - s_ * ey_[j];
-    const double gy = py_ + s_ * ex_[j] + c_ * ey_[j];
-    if (!(gx >= 0.0 && gy >= 0.0 && gx < w_ && gy < h_)) return -1;
-    return static_cast<std::ptrdiff_t>(gy) * w_ + static_cast<std::ptrdiff_t>(gx);
+
+  /// The cell index of every beam's end point for a placed particle into `cells` (beams()).
+  void cells(const Placed& p, std::int32_t* cells) const {
+    const float w = static_cast<float>(w_), h = static_cast<float>(h_);
+    const std::int32_t stride = w_, off = outside();
+    const float* ex = ex_.data();
+    const float* ey = ey_.data();
+    const std::size_t n = ex_.size();
+    for (std::size_t j = 0; j < n; ++j) {
+      const float gx = p.x + p.c * ex[j] - p.s * ey[j];
+      const float gy = p.y + p.s * ex[j] + p.c * ey[j];
+      const bool in = (gx >= 0.0f) & (gy >= 0.0f) & (gx < w) & (gy < h);  // false for NaN
+      // Only a value on the grid is converted (a float beyond int's range is undefined).
+      const std::int32_t ix = static_cast<std::int32_t>(in ? gx : 0.0f);
+      const std::int32_t iy = static_cast<std::int32_t>(in ? gy : 0.0f);
+      cells[j] = in ? iy * stride + ix : off;
+    }
   }
 
  private:
@@ -221,8 +254,7 @@ class EndPointCells {
   double inv_res_;
   geometry::Pose2 origin_;
   double oc_, os_;
-  std::vector<double> ex_, ey_;
-  double px_ = 0.0, py_ = 0.0, c_ = 1.0, s_ = 0.0;
+  std::vector<float> ex_, ey_;
 };
 
 }  // namespace
@@ -230,28 +262,30 @@ class EndPointCells {
 void SensorModel::evaluateField(const PlanarScan& scan, const ParticleSet& set,
                                 std::vector<double>* out, std::vector<double>* mean_pz) const {
   refreshTables(scan.range_max);
-  EndPointCells ends(*map_, scan);
+  const EndPointCells ends(*map_, scan);
   const std::size_t beams = ends.beams();
-  const float* table = cube_table_.data();
-  const float* pz = pz_table_.data();
-  for (std::size_t i = 0; i < set.size(); ++i) {
-    ends.place(set.x[i], set.y[i], set.yaw[i]);
-    double p = 1.0, agree = 0.0;
-    for (std::size_t j = 0; j < beams; ++j) {
-      const std::ptrdiff_t k = ends.cell(j);
-      p += k >= 0 ? table[k] : cube_outside_;
-      agree += k >= 0 ? pz[k] : pz_outside_;
+  const CellTerms* terms = terms_.data();
+  forEachBlock(set.size(), [&](std::size_t begin, std::size_t end) {
+    std::vector<std::int32_t> cells(beams);
+    for (std::size_t i = begin; i < end; ++i) {
+      ends.cells(ends.place(set.x[i], set.y[i], set.yaw[i]), cells.data());
+      double p = 1.0, agree = 0.0;
+      for (std::size_t j = 0; j < beams; ++j) {
+        const CellTerms& t = terms[cells[j]];
+        p += t.cube;
+        agree += t.pz;
+      }
+      (*out)[i] = p;
+      (*mean_pz)[i] = beams ? agree / static_cast<double>(beams) : 0.0;
     }
-    (*out)[i] = p;
-    (*mean_pz)[i] = beams ? agree / static_cast<double>(beams) : 0.0;
-  }
+  });
 }
 
 void SensorModel::evaluateFieldProb(const PlanarScan& scan, const ParticleSet& set, bool converged,
                                     std::vector<double>* all_beams, std::vector<double>* out,
                                     std::vector<double>* mean_pz) const {
   refreshTables(scan.range_max);
-  EndPointCells ends(*map_, scan);
+  const EndPointCells ends(*map_, scan);
   const std::size_t beams = ends.beams(), n = set.size();
   // (No beam, nothing to skip: every particle scores log 1.)
   const bool skipping = params_.do_beamskip && converged && beams > 0;
@@ -259,37 +293,57 @@ void SensorModel::evaluateFieldProb(const PlanarScan& scan, const ParticleSet& s
   auto scale = [independent](std::size_t used) {
     return independent > 0.0 && used > 0 ? independent / static_cast<double>(used) : 1.0;
   };
-  const auto& dist = map_->obstacleDistances();
+  const CellTerms* terms = terms_.data();
   const float skip_d = static_cast<float>(params_.beam_skip_distance);
   // Agreement is weighed by the particles' prior weights, not counted: a beam is kept when
   // enough of the *belief* explains it. Counting would let a crowd of light recovery guesses,
   // which explain nothing in particular, switch skipping off just when an occlusion needs it.
-  std::vector<double> agree(skipping ? beams : 0, 0.0);
-  double total_weight = 0.0;
+  // Each block sums its own share; the blocks' sums are added in block order (the same bits
+  // whatever the thread count).
+  const std::size_t blocks = (n + kBlock - 1) / kBlock;
+  std::vector<double> block_agree(skipping ? blocks * beams : 0, 0.0);
+  std::vector<double> block_weight(blocks, 0.0);
   if (skipping) scratch_.resize(n * beams);
-  for (std::size_t i = 0; i < n; ++i) {
-    ends.place(set.x[i], set.y[i], set.yaw[i]);
-    const double w = set.weight[i];
-    total_weight += w;
-    double log_p = 0.0, score = 0.0;
-    for (std::size_t j = 0; j < beams; ++j) {
-      const std::ptrdiff_t k = ends.cell(j);
-      float lz = log_outside_, pz = pz_outside_;
-      if (k >= 0) {
-        lz = log_table_[k];
-        pz = pz_table_[k];
-        if (skipping && dist[k] < skip_d) agree[j] += w;
+  forEachBlock(n, [&](std::size_t begin, std::size_t end) {
+    const std::size_t b = begin / kBlock;
+    // The block's sums in its own memory, stored once at the end (blocks side by side in one
+    // vector would share cache lines between threads).
+    std::vector<double> agree(skipping ? beams : 0, 0.0);
+    double weight = 0.0;
+    std::vector<std::int32_t> cells(beams);
+    for (std::size_t i = begin; i < end; ++i) {
+      ends.cells(ends.place(set.x[i], set.y[i], set.yaw[i]), cells.data());
+      const double w = set.weight[i];
+      weight += w;
+      double log_p = 0.0, score = 0.0;
+      if (skipping) {
+        float* row = &scratch_[i * beams];
+        for (std::size_t j = 0; j < beams; ++j) {
+          const CellTerms& t = terms[cells[j]];
+          score += t.pz;
+          row[j] = t.log_pz;
+          if (t.dist < skip_d) agree[j] += w;
+        }
+      } else {
+        for (std::size_t j = 0; j < beams; ++j) {
+          const CellTerms& t = terms[cells[j]];
+          score += t.pz;
+          log_p += t.log_pz;
+        }
       }
-      score += pz;
-      if (skipping)
-        scratch_[i * beams + j] = lz;
-      else
-        log_p += lz;
+      (*out)[i] = log_p * scale(beams);
+      (*mean_pz)[i] = beams ? score / static_cast<double>(beams) : 0.0;
     }
-    (*out)[i] = log_p * scale(beams);
-    (*mean_pz)[i] = beams ? score / static_cast<double>(beams) : 0.0;
-  }
+    block_weight[b] = weight;
+    std::copy(agree.begin(), agree.end(), block_agree.begin() + static_cast<std::ptrdiff_t>(b * beams));
+  });
   if (!skipping) return;
+  std::vector<double> agree(beams, 0.0);
+  double total_weight = 0.0;
+  for (std::size_t b = 0; b < blocks; ++b) {
+    total_weight += block_weight[b];
+    for (std::size_t j = 0; j < beams; ++j) agree[j] += block_agree[b * beams + j];
+  }
   // Keep the beams that enough of the belief explains; if too few are left, keep them all.
   std::vector<char> use(beams, 0);
   std::size_t skipped = 0;
@@ -305,22 +359,25 @@ void SensorModel::evaluateFieldProb(const PlanarScan& scan, const ParticleSet& s
   last_skipped_ = skipped;
   const double k = scale(beams - skipped), k_all = scale(beams);
   if (all_beams && skipped > 0) all_beams->resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    double log_p = 0.0, log_all = 0.0;
-    const float* row = &scratch_[i * beams];
-    for (std::size_t j = 0; j < beams; ++j) {
-      if (use[j]) log_p += row[j];
-      log_all += row[j];
+  forEachBlock(n, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      double log_p = 0.0, log_all = 0.0;
+      const float* row = &scratch_[i * beams];
+      for (std::size_t j = 0; j < beams; ++j) {
+        if (use[j]) log_p += row[j];
+        log_all += row[j];
+      }
+      (*out)[i] = log_p * k;
+      if (all_beams && skipped > 0) (*all_beams)[i] = log_all * k_all;
     }
-    (*out)[i] = log_p * k;
-    if (all_beams && skipped > 0) (*all_beams)[i] = log_all * k_all;
-  }
+  });
 }
 
 void SensorModel::evaluateBeam(const PlanarScan& scan, const ParticleSet& set,
                                std::vector<double>* out, std::vector<double>* mean_pz) const {
   const std::size_t beams = scan.range.size();
-  for (std::size_t i = 0; i < set.size(); ++i) {
+  forEachBlock(set.size(), [&](std::size_t begin, std::size_t end) {
+  for (std::size_t i = begin; i < end; ++i) {
     const double c = std::cos(set.yaw[i]), s = std::sin(set.yaw[i]);
     const double lx = set.x[i] + c * scan.origin_x - s * scan.origin_y;
     const double ly = set.y[i] + s * scan.origin_x + c * scan.origin_y;
@@ -334,6 +391,7 @@ void SensorModel::evaluateBeam(const PlanarScan& scan, const ParticleSet& set,
     (*out)[i] = p;
     (*mean_pz)[i] = beams ? score / static_cast<double>(beams) : 0.0;
   }
+  });
 }
 
 }  // namespace whereami::mcl

@@ -119,6 +119,12 @@ class MclNode {
         mounts_(tf_buffer_, "mcl", warnIfNotLevel),
         reconfigure_(pnh_) {
     seed_ = static_cast<std::uint64_t>(pnh_.param("seed", 1));
+    threads_ = pnh_.param("threads", 1);
+    if (threads_ < 1 || threads_ > mcl::kMaxThreads) {
+      fatal_ = "parameter error: ~threads " + std::to_string(threads_) + " must be in [1, " +
+               std::to_string(mcl::kMaxThreads) + "]";
+      return;
+    }
     use_map_topic_ = pnh_.param("use_map_topic", true);
     first_map_only_ = pnh_.param("first_map_only", false);
     try {
@@ -150,11 +156,13 @@ class MclNode {
     map_source_ = std::make_unique<conv::MapSource>(
         nh_, "mcl", use_map_topic_, first_map_only_,
         [this](const nav_msgs::OccupancyGrid& m) { return applyMap(m); });
-    ROS_INFO("mcl: %s model, %s odometry, %zu-%zu particles, recovery alphas %.4g / %.4g, seed %lu",
-             config_.laser_model_type.c_str(), config_.odom_model_type.c_str(),
-             params_.filter.kld.min_particles, params_.filter.kld.max_particles,
-             params_.filter.recovery_alpha_slow, params_.filter.recovery_alpha_fast,
-             static_cast<unsigned long>(seed_));
+    ROS_INFO(
+        "mcl: %s model, %s odometry, %zu-%zu particles, recovery alphas %.4g / %.4g, seed %lu, "
+        "%d thread(s)",
+        config_.laser_model_type.c_str(), config_.odom_model_type.c_str(),
+        params_.filter.kld.min_particles, params_.filter.kld.max_particles,
+        params_.filter.recovery_alpha_slow, params_.filter.recovery_alpha_fast,
+        static_cast<unsigned long>(seed_), threads_);
   }
 
  private:
@@ -175,7 +183,8 @@ class MclNode {
 
   void onReconfigure(whereami::MCLConfig& c, uint32_t level) {
     try {
-      const mcl::MclParams p = toParams(c);
+      mcl::MclParams p = toParams(c);
+      p.threads = threads_;
       if (!filter_) {
         filter_ = std::make_unique<mcl::Mcl>(p, seed_);
       } else {
@@ -440,6 +449,7 @@ class MclNode {
   std::unique_ptr<mcl::Mcl> filter_;
   std::string fatal_;
   std::uint64_t seed_ = 1;
+  int threads_ = 1;  ///< ~threads: scoring threads (read at start)
   bool use_map_topic_ = false, first_map_only_ = false;
   bool have_map_ = false, force_update_ = false;
   Pose2 initial_pose_;

@@ -65,7 +65,8 @@ class ShippedConfigLint(unittest.TestCase):
     """Every shipped parameter file loads and agrees with the node's built-in defaults."""
 
     STATIC_MCL = {"initial_pose_x", "initial_pose_y", "initial_pose_a", "initial_cov_xx",
-                  "initial_cov_yy", "initial_cov_aa", "use_map_topic", "first_map_only", "seed"}
+                  "initial_cov_yy", "initial_cov_aa", "use_map_topic", "first_map_only", "seed",
+                  "threads"}
 
     @staticmethod
     def cfg_defaults(path):

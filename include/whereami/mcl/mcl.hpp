@@ -52,7 +52,12 @@ struct MclParams {
   FilterParams filter;
   MotionModelParams motion;
   LaserModelParams laser;
+  /// Threads that score the particles against a scan (the caller's included), 1..kMaxThreads.
+  /// The filter's results are the same bits for every count (the node's ~threads).
+  int threads = 1;
 };
+
+constexpr int kMaxThreads = 64;
 
 /// Throws std::invalid_argument naming the offending parameter.
 void validate(const MclParams& params);
@@ -136,6 +141,7 @@ class Mcl {
   MclParams params_;
   Rng rng_;
   std::unique_ptr<LikelihoodMap> map_;
+  std::unique_ptr<util::ThreadPool> pool_;  ///< when threads > 1
   SensorModel sensor_;
   ParticleSet particles_, scratch_, candidates_, drawn_;
   std::vector<double> candidate_likelihood_;

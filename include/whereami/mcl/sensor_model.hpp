@@ -22,11 +22,13 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "whereami/mcl/likelihood_map.hpp"
 #include "whereami/mcl/particle_set.hpp"
+#include "whereami/util/thread_pool.hpp"
 
 namespace whereami::mcl {
 
@@ -107,6 +109,13 @@ class SensorModel {
                 std::vector<double>* mean_pz = nullptr,
                 std::vector<double>* all_beams = nullptr) const;
 
+  /// Particles are scored in blocks of this many, spread over the pool's threads (if any).
+  static constexpr std::size_t kBlock = 512;
+
+  /// Score the particles on `pool`'s threads (nullptr: on the caller's). The results are the
+  /// same bits whatever the pool's size. The pool must outlive the model's use of it.
+  void setThreadPool(util::ThreadPool* pool) { pool_ = pool; }
+
   /// Beams left out by the last beam-skipping evaluation (likelihood_field_prob).
   std::size_t lastSkippedBeams() const { return last_skipped_; }
 
@@ -125,6 +134,10 @@ class SensorModel {
   /// Per-cell tables of the likelihood-field terms (pz^3 and log pz), rebuilt when the map,
   /// the parameters or the scan's range_max change.
   void refreshTables(double range_max) const;
+  /// body(begin, end) over the particles [0, n) in blocks of kBlock, on the pool if there is
+  /// one. A block's outputs are its own; sums across blocks are taken in block order.
+  void forEachBlock(std::size_t n,
+                    const std::function<void(std::size_t, std::size_t)>& body) const;
   void evaluateBeam(const PlanarScan& scan, const ParticleSet& particles, std::vector<double>* out,
                     std::vector<double>* mean_pz) const;
 
@@ -134,11 +147,17 @@ class SensorModel {
   mutable const LikelihoodMap* table_map_ = nullptr;
   mutable double table_range_max_ = -1.0;
   mutable bool tables_stale_ = true;
-  mutable std::vector<float> cube_table_;  ///< pz^3 per cell (likelihood_field)
-  mutable std::vector<float> log_table_;   ///< log pz per cell (likelihood_field_prob)
-  mutable std::vector<float> pz_table_;    ///< pz per cell (the agreement score)
-  mutable float cube_outside_ = 0.0f, log_outside_ = 0.0f, pz_outside_ = 0.0f;
-  mutable std::vector<float> scratch_;  ///< per (particle, beam) pz for beam skipping
+  /// A cell's likelihood-field terms, side by side: one cache line per beam end point.
+  struct CellTerms {
+    float log_pz;  ///< log pz (likelihood_field_prob)
+    float pz;      ///< pz (the agreement score)
+    float cube;    ///< pz^3 (likelihood_field)
+    float dist;    ///< m to the nearest obstacle (beam skipping)
+  };
+  /// One per cell, and the last for an end point off the grid.
+  mutable std::vector<CellTerms> terms_;
+  mutable std::vector<float> scratch_;  ///< per (particle, beam) log pz for beam skipping
+  util::ThreadPool* pool_ = nullptr;
 };
 
 }  // namespace whereami::mcl

@@ -138,6 +138,49 @@ TEST(Mcl, SameSeedGivesIdenticalParticlesAndADifferentSeedDoesNot) {
   EXPECT_FALSE(sameParticles(a, c));
 }
 
+// ~threads changes how fast, never what: a global start, convergence, beam skipping and the
+// recovery's scored guesses (which call the sensor model too), with 1, 2 and 3 scoring threads,
+// give the same particles to the bit, for each laser model.
+TEST(Mcl, TheThreadCountDoesNotChangeOneBit) {
+  Room room;
+  for (const LaserModelType type : {LaserModelType::kLikelihoodFieldProb,
+                                    LaserModelType::kLikelihoodField, LaserModelType::kBeam}) {
+    auto run = [&](int threads) {
+      MclParams p = defaultParams();
+      p.laser.type = type;
+      p.threads = threads;
+      if (type == LaserModelType::kBeam) p.filter.kld.max_particles = 1500;  // slow model
+      Mcl f(p, 11);
+      f.setMap(room.grid);
+      f.globalLocalisation();
+      Pose2 truth = kPathStart;
+      for (int k = 0; k < 12; ++k, truth = truth.compose(kStep)) {
+        // Halfway, the robot is carried 1 m away: the recovery draws and scores guesses.
+        const Pose2 seen = k < 6 ? truth : Pose2{truth.x + 1.0, truth.y, truth.yaw};
+        f.update(odomOf(truth), scanAt(room.truth, seen));
+      }
+      return f.particles();
+    };
+    const ParticleSet one = run(1);
+    ASSERT_GT(one.size(), 0u);
+    EXPECT_TRUE(sameParticles(one, run(2))) << toString(type);
+    EXPECT_TRUE(sameParticles(one, run(3))) << toString(type);
+  }
+}
+
+TEST(Mcl, ThreadCountsOutsideTheRangeAreRefused) {
+  MclParams p = defaultParams();
+  for (int bad : {0, -1, kMaxThreads + 1}) {
+    p.threads = bad;
+    EXPECT_THROW(Mcl(p, 1), std::invalid_argument) << bad;
+  }
+  Mcl f(defaultParams(), 1);
+  p.threads = 0;
+  EXPECT_THROW(f.setParams(p), std::invalid_argument);
+  p.threads = 2;
+  EXPECT_NO_THROW(f.setParams(p));
+}
+
 TEST(Mcl, InitialiseDrawsMaxParticlesFromTheGaussian) {
   Room room;
   MclParams p = defaultParams();
@@ -502,6 +545,7 @@ TEST(ShippedConfig, MclYamlEqualsTheBuiltInDefaults) {
   EXPECT_EQ(y["min_particles"].as<std::size_t>(), d.filter.kld.min_particles);
   EXPECT_EQ(y["max_particles"].as<std::size_t>(), d.filter.kld.max_particles);
   EXPECT_EQ(y["global_particles"].as<std::size_t>(), d.filter.global_particles);
+  EXPECT_EQ(y["threads"].as<int>(), d.threads);
   EXPECT_DOUBLE_EQ(num("kld_err"), d.filter.kld.epsilon);
   EXPECT_DOUBLE_EQ(num("kld_z"), d.filter.kld.z);
   EXPECT_NEAR(num("kld_bin_x"), d.filter.kld.bins.x, 1e-6);
