@@ -308,6 +308,10 @@ if(CATKIN_ENABLE_TESTING)
   # The second planner and controller on the same goals and gates (one robot: the costmaps and
   # the supervisor are the same code as above).
   add_rostest(test/ros/nav.test ARGS robot:=benchmark planner:=ompl controller:=rpp)
+  # The hard office (people, unmapped furniture, lost and spurious returns, slip bursts).
+  foreach(robot benchmark alternative)
+    add_rostest(test/ros/hard.test ARGS robot:=${robot})
+  endforeach()
   add_rostest(test/ros/screenshot.test)
 
   catkin_add_nosetests(test/lint)

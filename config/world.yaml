@@ -24,7 +24,8 @@ laser:
   range_max: 30.0         # [m]
   rate: 10.0              # [Hz]
   noise_stddev: 0.01      # [m] Gaussian range noise
-  dropout_probability: 0.0  # per beam; a dropped beam reads NaN (REP 117)
+  # dropout_probability, no_return_probability, spurious_probability: not set here, so a world
+  # file's `laser:` block sets them (docs/world_format.md); built in: 0
   max_range_as_inf: true  # no return reads +inf (REP 117); false: range_max
 
 # Wheel odometry errors (0 = perfect odometry)
@@ -33,6 +34,8 @@ odom:
   right_radius_error: 0.0   # same, right wheel
   separation_error: 0.0     # relative error of the wheel separation the odometry assumes
   slip_stddev: 0.01         # [rad^0.5] random slip: variance slip_stddev^2 per radian of wheel rotation
+  # slip_burst_rate, slip_burst_duration, slip_burst_gain: not set here, so a world file's
+  # `odometry:` block sets them (docs/world_format.md); built in: no bursts
 
 # Camera (OSMesa offscreen rendering; rendered only while someone subscribes, as is the laser,
 # unless render_unsubscribed is true: the benchmark's "every sensor at its rate")

@@ -168,6 +168,15 @@ TrialResult runTrial(const Options& o, const sim::World& world, const sim::Scene
   sim::SimulatorParams sp;
   sp.seed = static_cast<std::uint64_t>(seed);
   sp.odometry.slip_stddev = std::getenv("SLIP") ? std::atof(std::getenv("SLIP")) : 0.01;
+  // The world file's conditions (a hard world's dropouts, spurious returns, slip bursts).
+  const sim::WorldConditions& wc = world.conditions;
+  sp.laser.dropout_probability = wc.laser_dropout_probability.value_or(0.0);
+  sp.laser.no_return_probability = wc.laser_no_return_probability.value_or(0.0);
+  sp.laser.spurious_probability = wc.laser_spurious_probability.value_or(0.0);
+  if (wc.slip_stddev) sp.odometry.slip_stddev = *wc.slip_stddev;
+  sp.odometry.slip_burst_rate = wc.slip_burst_rate.value_or(0.0);
+  sp.odometry.slip_burst_duration = wc.slip_burst_duration.value_or(sp.odometry.slip_burst_duration);
+  sp.odometry.slip_burst_gain = wc.slip_burst_gain.value_or(sp.odometry.slip_burst_gain);
   sim::Simulator s(scene, robot, sp, spawn);
 
   const bool global = o.scenario == "global";

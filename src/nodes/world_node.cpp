@@ -17,6 +17,7 @@
 #include <whereami/Contacts.h>
 #include <whereami/Teleport.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -101,13 +102,25 @@ class WorldNode {
     p.laser.range_max = pnh_.param("laser/range_max", p.laser.range_max);
     p.laser.rate = pnh_.param("laser/rate", p.laser.rate);
     p.laser.noise_stddev = pnh_.param("laser/noise_stddev", p.laser.noise_stddev);
-    p.laser.dropout_probability =
-        pnh_.param("laser/dropout_probability", p.laser.dropout_probability);
+    // The world file's conditions are the defaults; the node's parameters override them.
+    const sim::WorldConditions& wc = world.conditions;
+    p.laser.dropout_probability = pnh_.param(
+        "laser/dropout_probability", wc.laser_dropout_probability.value_or(0.0));
+    p.laser.no_return_probability = pnh_.param(
+        "laser/no_return_probability", wc.laser_no_return_probability.value_or(0.0));
+    p.laser.spurious_probability = pnh_.param(
+        "laser/spurious_probability", wc.laser_spurious_probability.value_or(0.0));
     p.laser.max_range_as_inf = pnh_.param("laser/max_range_as_inf", p.laser.max_range_as_inf);
     p.odometry.left_radius_error = pnh_.param("odom/left_radius_error", 0.0);
     p.odometry.right_radius_error = pnh_.param("odom/right_radius_error", 0.0);
     p.odometry.separation_error = pnh_.param("odom/separation_error", 0.0);
-    p.odometry.slip_stddev = pnh_.param("odom/slip_stddev", 0.0);
+    p.odometry.slip_stddev = pnh_.param("odom/slip_stddev", wc.slip_stddev.value_or(0.0));
+    p.odometry.slip_burst_rate =
+        pnh_.param("odom/slip_burst_rate", wc.slip_burst_rate.value_or(0.0));
+    p.odometry.slip_burst_duration = pnh_.param(
+        "odom/slip_burst_duration", wc.slip_burst_duration.value_or(p.odometry.slip_burst_duration));
+    p.odometry.slip_burst_gain = pnh_.param(
+        "odom/slip_burst_gain", wc.slip_burst_gain.value_or(p.odometry.slip_burst_gain));
     camera_enabled_ = pnh_.param("camera/enabled", true);
     p.camera_rate = pnh_.param("camera/rate", p.camera_rate);
     real_time_factor_ = pnh_.param("real_time_factor", 1.0);
@@ -146,7 +159,13 @@ class WorldNode {
       }
       try {
         camera_ = std::make_unique<sim::CameraRenderer>(sim::CameraIntrinsics::fromFov(w, h, hfov));
-        camera_->setScene(scene_);
+        // The camera draws the fixed scene only: a moving solid (a person) would stand
+        // where it started (docs/world_format.md).
+        sim::Scene fixed = scene_;
+        fixed.solids.erase(std::remove_if(fixed.solids.begin(), fixed.solids.end(),
+                                          [](const sim::Solid& o) { return !o.path.empty(); }),
+                           fixed.solids.end());
+        camera_->setScene(fixed);
       } catch (const std::exception& e) {
         ROS_ERROR("world: camera disabled: %s", e.what());
         camera_.reset();

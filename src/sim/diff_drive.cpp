@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace whereami::sim {
 
@@ -32,7 +34,37 @@ geometry::Pose2 integrateMidpoint(const geometry::Pose2& pose, double ds, double
           geometry::normalizeAngle(pose.yaw + dtheta)};
 }
 
+void validate(const OdometryErrors& e) {
+  const auto check = [](bool ok, const char* what) {
+    if (!ok) throw std::invalid_argument(std::string("odometry: ") + what);
+  };
+  check(e.slip_stddev >= 0.0 && std::isfinite(e.slip_stddev), "slip_stddev must be >= 0");
+  check(e.slip_burst_rate >= 0.0 && std::isfinite(e.slip_burst_rate),
+        "slip_burst_rate must be >= 0");
+  check(e.slip_burst_duration > 0.0 && std::isfinite(e.slip_burst_duration),
+        "slip_burst_duration must be > 0");
+  check(e.slip_burst_gain > -1.0 && std::isfinite(e.slip_burst_gain),
+        "slip_burst_gain must be > -1");
+  for (double r : {e.left_radius_error, e.right_radius_error, e.separation_error}) {
+    check(r > -1.0 && std::isfinite(r), "radius and separation errors must be > -1");
+  }
+}
+
 void WheelOdometry::update(double dphi_left, double dphi_right, double dt, std::mt19937_64& rng) {
+  if (errors_.slip_burst_rate > 0.0) {
+    // (Draws only when bursts are on: a world without them keeps its random stream.)
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    const double start = u(rng), side = u(rng);
+    const bool driving = dphi_left != 0.0 || dphi_right != 0.0;
+    if (burst_left_ <= 0.0 && driving && start < errors_.slip_burst_rate * dt) {
+      burst_left_ = errors_.slip_burst_duration;
+      burst_on_left_ = side < 0.5;
+    }
+    if (burst_left_ > 0.0) {
+      (burst_on_left_ ? dphi_left : dphi_right) *= 1.0 + errors_.slip_burst_gain;
+      burst_left_ -= dt;
+    }
+  }
   if (errors_.slip_stddev > 0.0) {
     std::normal_distribution<double> n(0.0, 1.0);
     dphi_left += errors_.slip_stddev * std::sqrt(std::abs(dphi_left)) * n(rng);
@@ -73,6 +105,7 @@ void WheelOdometry::reset(const geometry::Pose2& pose) {
   v_ = w_ = 0.0;
   pose_cov_.setZero();
   v_var_ = w_var_ = 0.0;
+  burst_left_ = 0.0;
 }
 
 }  // namespace whereami::sim

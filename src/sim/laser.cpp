@@ -1,5 +1,6 @@
 #include "whereami/sim/laser.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -20,6 +21,10 @@ void validate(const LaserParams& p) {
   if (!(p.noise_stddev >= 0.0)) fail("noise_stddev must be >= 0");
   if (!(p.dropout_probability >= 0.0 && p.dropout_probability <= 1.0))
     fail("dropout_probability must be in [0, 1]");
+  if (!(p.no_return_probability >= 0.0 && p.no_return_probability <= 1.0))
+    fail("no_return_probability must be in [0, 1]");
+  if (!(p.spurious_probability >= 0.0 && p.spurious_probability <= 1.0))
+    fail("spurious_probability must be in [0, 1]");
 }
 
 void simulateScan(const Physics& physics, const LaserParams& p,
@@ -40,10 +45,18 @@ void simulateScan(const Physics& physics, const LaserParams& p,
     // random stream of the others.
     const double n = noise(rng);
     const bool dropped = p.dropout_probability > 0.0 && uniform(rng) < p.dropout_probability;
+    // (Each effect draws only when it is on, so a world without it keeps its random stream.)
+    const bool no_return =
+        p.no_return_probability > 0.0 && uniform(rng) < p.no_return_probability;
+    const bool spurious = p.spurious_probability > 0.0 && uniform(rng) < p.spurious_probability;
+    const double spurious_at = p.spurious_probability > 0.0 ? uniform(rng) : 0.0;
     float r;
     if (dropped) {
       r = std::numeric_limits<float>::quiet_NaN();
-    } else if (fraction > 1.0) {
+    } else if (spurious) {
+      const double reach = fraction > 1.0 ? p.range_max : fraction * p.range_max;
+      r = static_cast<float>(p.range_min + spurious_at * std::max(0.0, reach - p.range_min));
+    } else if (fraction > 1.0 || no_return) {
       r = p.max_range_as_inf ? kInf : static_cast<float>(p.range_max);
     } else {
       const double d = fraction * p.range_max + p.noise_stddev * n;

@@ -36,6 +36,13 @@ struct Physics::Impl {
   std::vector<std::unique_ptr<btCollisionShape>> shapes;
   std::vector<std::unique_ptr<btCollisionObject>> statics;
   std::vector<std::string> static_names;
+  /// The moving solids: which static, its loop, speed, height of its centre, how far along.
+  struct Moving {
+    btCollisionObject* object;
+    std::vector<Eigen::Vector2d> path;
+    double speed, z, travelled = 0.0;
+  };
+  std::vector<Moving> moving;
   std::unique_ptr<btCompoundShape> robot_shape;
   std::unique_ptr<btDefaultMotionState> robot_state;
   std::unique_ptr<btRigidBody> robot;
@@ -93,8 +100,12 @@ Physics::Physics(const Scene& scene, const RobotModel& robot, const PhysicsParam
     // Statics collide with the robot only: the merged map boxes touch one another, and Bullet
     // would otherwise run box-box collisions between all of them in every step.
     w.addCollisionObject(obj.get(), kStaticGroup, kRobotGroup);
-    // Never moves (a reset rebuilds the world): its bounding box is computed once, here.
+    // A fixed solid never moves (a reset rebuilds the world): its bounding box is computed
+    // once, here. A moving one's is refreshed at every step (moveSolids).
     obj->setActivationState(ISLAND_SLEEPING);
+    if (!s.path.empty()) {
+      impl_->moving.push_back({obj.get(), s.path, s.speed, s.pose.translation().z()});
+    }
     impl_->static_names.push_back(s.name);
     impl_->shapes.push_back(std::move(shape));
     impl_->statics.push_back(std::move(obj));
@@ -351,6 +362,32 @@ struct ClosestStatic : btBroadphaseRayCallback {
 };
 
 }  // namespace
+
+void Physics::moveSolids(double dt) {
+  if (impl_->moving.empty() || !(dt > 0.0)) return;
+  btVector3 rlo, rhi;
+  impl_->robot->getCollisionShape()->getAabb(impl_->robot->getWorldTransform(), rlo, rhi);
+  const btVector3 keep(kPersonalSpace, kPersonalSpace, 0.0);
+  rlo -= keep;
+  rhi += keep;
+  for (auto& m : impl_->moving) {
+    const double along = m.travelled + m.speed * dt;
+    const Eigen::Vector2d p = pointOnLoop(m.path, along);
+    btTransform t = m.object->getWorldTransform();
+    t.setOrigin(btVector3(p.x(), p.y(), m.z));
+    btVector3 lo, hi;
+    m.object->getCollisionShape()->getAabb(t, lo, hi);
+    // A person stops rather than walk into the robot, and walks on once it is out of the way.
+    const bool into_robot = lo.x() <= rhi.x() && hi.x() >= rlo.x() && lo.y() <= rhi.y() &&
+                            hi.y() >= rlo.y();
+    if (into_robot) continue;
+    m.travelled = along;
+    m.object->setWorldTransform(t);
+    impl_->world.updateSingleAabb(m.object);
+  }
+}
+
+std::size_t Physics::movingSolids() const { return impl_->moving.size(); }
 
 double Physics::rayCast(const Eigen::Vector3d& from, const Eigen::Vector3d& to) const {
   const btVector3 f(from.x(), from.y(), from.z()), t(to.x(), to.y(), to.z());

@@ -64,8 +64,7 @@ void validate(const SimulatorParams& p) {
   checkDivides(p.physics_rate, p.laser.rate, "laser rate");
   checkDivides(p.physics_rate, p.camera_rate, "camera_rate");
   if (!(p.max_wheel_accel > 0.0)) throw std::invalid_argument("max_wheel_accel must be positive");
-  if (!(p.odometry.slip_stddev >= 0.0))
-    throw std::invalid_argument("odometry slip_stddev must be >= 0");
+  validate(p.odometry);
   validate(p.laser);
   validate(p.physics);
 }
@@ -104,6 +103,7 @@ unsigned Simulator::step() {
     drive_.stop();
   }
   drive_.step(dt);
+  physics_->moveSolids(dt);
   physics_->step(drive_.bodySpeed(), drive_.bodyYawRate(), dt);
   const double dl = drive_.leftSpeed() * dt, dr = drive_.rightSpeed() * dt;
   left_angle_ += dl;

@@ -4,7 +4,10 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <optional>
 #include <sstream>
+#include <tuple>
+#include <vector>
 
 #include "whereami/map/map_loader.hpp"
 #include "whereami/util/path.hpp"
@@ -61,14 +64,64 @@ Solid solidOf(const YAML::Node& node, std::size_t index, const std::string& file
     s.size = Eigen::Vector3d(2 * c[0], 2 * c[0], c[1]);
   }
   if (!(s.size.minCoeff() > 0.0)) throw WorldError(file, label + " must have positive size");
-  if (!node["at"]) throw WorldError(file, label + " needs 'at: [x, y]' or '[x, y, yaw]'");
-  const auto at = numbers(node["at"], 2, 3, label + ".at", file);
+  if (const YAML::Node path = node["path"]) {
+    if (!path.IsSequence() || path.size() < 2) {
+      throw WorldError(file, label + ".path must be a list of at least two [x, y] waypoints");
+    }
+    for (std::size_t k = 0; k < path.size(); ++k) {
+      const auto p = numbers(path[k], 2, 2, label + ".path[" + std::to_string(k) + "]", file);
+      s.path.emplace_back(p[0], p[1]);
+    }
+    if (!node["speed"]) throw WorldError(file, label + " has a path but no 'speed' (m/s)");
+    s.speed = node["speed"].as<double>();
+    if (!(s.speed > 0.0 && s.speed <= 5.0)) {
+      throw WorldError(file, label + ".speed must be in (0, 5] m/s");
+    }
+  } else if (node["speed"]) {
+    throw WorldError(file, label + " has a 'speed' but no 'path'");
+  }
+  if (!node["at"] && s.path.empty()) {
+    throw WorldError(file, label + " needs 'at: [x, y]' or '[x, y, yaw]' (or a 'path')");
+  }
+  const auto at = node["at"] ? numbers(node["at"], 2, 3, label + ".at", file)
+                             : std::vector<double>{s.path[0].x(), s.path[0].y()};
+  if (!s.path.empty() && node["at"]) {
+    throw WorldError(file, label + " has both 'at' and 'path' (a path starts at its first point)");
+  }
   const double z = node["z"] ? node["z"].as<double>() : 0.0;  // height of its bottom
   s.pose = Eigen::Translation3d(at[0], at[1], z + s.size.z() / 2) *
            Eigen::AngleAxisd(at.size() > 2 ? at[2] : 0.0, Eigen::Vector3d::UnitZ());
   if (node["colour"]) s.colour = colourOf(node["colour"], label + ".colour", file);
   s.landmark = node["landmark"] && node["landmark"].as<bool>();
   return s;
+}
+
+/// A block of named numbers (`laser:` or `odometry:`), each in [lo, hi]; an unknown key is
+/// refused, naming it and the ones known.
+void conditionsOf(const YAML::Node& node, const std::string& block, const std::string& file,
+                  const std::vector<std::tuple<const char*, std::optional<double>*, double, double>>&
+                      keys) {
+  if (!node.IsMap()) throw WorldError(file, "'" + block + "' must be a mapping");
+  for (const auto& kv : node) {
+    const std::string key = kv.first.as<std::string>();
+    bool known = false;
+    for (const auto& [name, out, lo, hi] : keys) {
+      if (key != name) continue;
+      known = true;
+      const double v = kv.second.as<double>();
+      if (!(v >= lo && v <= hi)) {
+        std::ostringstream m;
+        m << block << "." << key << " must be in [" << lo << ", " << hi << "]";
+        throw WorldError(file, m.str());
+      }
+      *out = v;
+    }
+    if (!known) {
+      std::string names;
+      for (const auto& k : keys) names += (names.empty() ? "" : ", ") + std::string(std::get<0>(k));
+      throw WorldError(file, "unknown field '" + block + "." + key + "' (known: " + names + ")");
+    }
+  }
 }
 
 }  // namespace
@@ -101,6 +154,20 @@ World loadWorld(const std::string& path) {
     if (doc["spawn"]) {
       const auto s = numbers(doc["spawn"], 2, 3, "spawn", path);
       world.spawn = {s[0], s[1], s.size() > 2 ? s[2] : 0.0};
+    }
+    WorldConditions& c = world.conditions;
+    if (const YAML::Node laser = doc["laser"]) {
+      conditionsOf(laser, "laser", path,
+                   {{"dropout_probability", &c.laser_dropout_probability, 0.0, 1.0},
+                    {"no_return_probability", &c.laser_no_return_probability, 0.0, 1.0},
+                    {"spurious_probability", &c.laser_spurious_probability, 0.0, 1.0}});
+    }
+    if (const YAML::Node odom = doc["odometry"]) {
+      conditionsOf(odom, "odometry", path,
+                   {{"slip_stddev", &c.slip_stddev, 0.0, 1.0},
+                    {"slip_burst_rate", &c.slip_burst_rate, 0.0, 100.0},
+                    {"slip_burst_duration", &c.slip_burst_duration, 1e-3, 60.0},
+                    {"slip_burst_gain", &c.slip_burst_gain, -0.99, 10.0}});
     }
     if (const YAML::Node solids = doc["solids"]) {
       if (!solids.IsSequence()) throw WorldError(path, "'solids' must be a list");

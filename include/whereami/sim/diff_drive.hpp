@@ -63,7 +63,17 @@ struct OdometryErrors {
   /// Random slip: each encoder increment dphi gets Gaussian noise of variance
   /// slip_stddev^2 * |dphi| (slip_stddev in rad^0.5), independent of the step size.
   double slip_stddev = 0.0;
+  /// Bursts of wheel slip (a wheel spinning on a wet patch, a cable, a door sill), which no
+  /// covariance accounts for: they start at this rate (1/s of driving time, a Poisson process),
+  /// last slip_burst_duration seconds, and meanwhile one wheel, drawn at random, reads
+  /// (1 + slip_burst_gain) times the rotation it really made. 0: none.
+  double slip_burst_rate = 0.0;
+  double slip_burst_duration = 0.5;  ///< s
+  double slip_burst_gain = 0.3;
 };
+
+/// Throws std::invalid_argument naming the offending field.
+void validate(const OdometryErrors& errors);
 
 class WheelOdometry {
  public:
@@ -72,6 +82,8 @@ class WheelOdometry {
 
   /// Integrate true wheel rotations `dphi_left`, `dphi_right` (rad) over `dt` seconds.
   void update(double dphi_left, double dphi_right, double dt, std::mt19937_64& rng);
+  /// Whether a slip burst is on (for tests).
+  bool inSlipBurst() const { return burst_left_ > 0.0; }
   void reset(const geometry::Pose2& pose = {});
 
   const geometry::Pose2& pose() const { return pose_; }
@@ -92,6 +104,8 @@ class WheelOdometry {
   double v_ = 0.0, w_ = 0.0;
   Eigen::Matrix3d pose_cov_ = Eigen::Matrix3d::Zero();
   double v_var_ = 0.0, w_var_ = 0.0;
+  double burst_left_ = 0.0;  ///< s of the current slip burst still to come
+  bool burst_on_left_ = false;
 };
 
 /// Advance `pose` by body displacement `ds` (m) and rotation `dtheta` (rad) with the

@@ -21,6 +21,12 @@ struct LaserParams {
   double rate = 10.0;              ///< Hz, scans per second
   double noise_stddev = 0.01;      ///< m, Gaussian range noise
   double dropout_probability = 0;  ///< probability a beam returns NaN
+  /// Probability a beam that hits something returns nothing (+inf or range_max): glass, black
+  /// surfaces.
+  double no_return_probability = 0;
+  /// Probability a beam returns a spurious short reading, uniform between range_min and what
+  /// it would have read (dust, a hand, a reflection).
+  double spurious_probability = 0;
   bool max_range_as_inf = true;    ///< no return: +inf (REP 117), or range_max when false
 
   double increment() const { return beams > 1 ? (angle_max - angle_min) / (beams - 1) : 0.0; }

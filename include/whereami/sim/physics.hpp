@@ -54,6 +54,12 @@ class Physics {
   /// `base_in_map`; nothing when that pose is clear. The robot is not moved.
   std::optional<std::string> overlap(const geometry::Pose2& base_in_map) const;
 
+  /// Move the scene's moving solids (people) `dt` seconds along their loops. One that would
+  /// come within kPersonalSpace of the robot's bounding box waits where it is instead.
+  void moveSolids(double dt);
+  std::size_t movingSolids() const;
+  static constexpr double kPersonalSpace = 0.05;  ///< m
+
   /// Distance along the segment from `from` to `to` to the first static solid hit, as a
   /// fraction in [0, 1]; a value > 1 when nothing is hit. The robot itself is never hit.
   double rayCast(const Eigen::Vector3d& from, const Eigen::Vector3d& to) const;

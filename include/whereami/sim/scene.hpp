@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -27,7 +28,32 @@ struct Solid {
   Colour colour;
   /// A camera landmark (known to the EKF by name and position).
   bool landmark = false;
+  /// A moving solid (a person): the closed loop of waypoints (world frame, m) its centre walks
+  /// at `speed` m/s, starting at the first; empty for a solid that stays where it is.
+  std::vector<Eigen::Vector2d> path;
+  double speed = 0.0;  ///< m/s along `path`
 };
+
+/// The point `distance` m along the closed loop through `loop` (from its first point, back to
+/// it after the last). A loop of one point, or of no length, is that point.
+inline Eigen::Vector2d pointOnLoop(const std::vector<Eigen::Vector2d>& loop, double distance) {
+  if (loop.empty()) return Eigen::Vector2d::Zero();
+  double perimeter = 0.0;
+  for (std::size_t i = 0; i < loop.size(); ++i) {
+    perimeter += (loop[(i + 1) % loop.size()] - loop[i]).norm();
+  }
+  if (!(perimeter > 0.0) || !std::isfinite(distance)) return loop.front();
+  double d = std::fmod(distance, perimeter);
+  if (d < 0.0) d += perimeter;
+  for (std::size_t i = 0; i < loop.size(); ++i) {
+    const Eigen::Vector2d& a = loop[i];
+    const Eigen::Vector2d& b = loop[(i + 1) % loop.size()];
+    const double len = (b - a).norm();
+    if (d <= len && len > 0.0) return a + (b - a) * (d / len);
+    d -= len;
+  }
+  return loop.front();
+}
 
 struct Scene {
   std::vector<Solid> solids;

@@ -3,6 +3,7 @@
 // Format: docs/world_format.md. A plain map_server YAML is a world too (walls only).
 #pragma once
 
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -20,6 +21,15 @@ class WorldError : public std::runtime_error {
       : std::runtime_error(file + ": " + problem) {}
 };
 
+/// The sensor and odometry conditions a world file sets (its `laser:` and `odometry:` blocks,
+/// docs/world_format.md); each is unset unless the file gives it, and the world node's own
+/// parameters override them.
+struct WorldConditions {
+  std::optional<double> laser_dropout_probability, laser_no_return_probability,
+      laser_spurious_probability;
+  std::optional<double> slip_stddev, slip_burst_rate, slip_burst_duration, slip_burst_gain;
+};
+
 struct World {
   std::string source;        ///< the world file
   std::string map_yaml;      ///< the map_server YAML it stands on
@@ -28,6 +38,7 @@ struct World {
   Colour wall_colour{0.85f, 0.83f, 0.78f};
   geometry::Pose2 spawn;      ///< default robot pose in the map frame
   std::vector<Solid> solids;  ///< extra solids, in the map frame
+  WorldConditions conditions;
 };
 
 /// Load a world YAML, or a plain map_server YAML (recognised by its `image` field).

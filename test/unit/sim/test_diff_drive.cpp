@@ -147,3 +147,44 @@ TEST(Integration, MidpointRule) {
   EXPECT_NEAR(p.y, 2.0 + std::sin(M_PI / 4), 1e-12);
   EXPECT_NEAR(p.yaw, M_PI / 2, 1e-12);
 }
+
+TEST(WheelOdometry, SlipBurstsComeAtTheirRateAndBendTheOdometry) {
+  OdometryErrors e;
+  e.slip_burst_rate = 0.2;  // a burst every 5 s of driving
+  e.slip_burst_duration = 0.5;
+  e.slip_burst_gain = 0.3;
+  WheelOdometry odo(params(), e);
+  std::mt19937_64 rng(3);
+  const double dt = 0.002;
+  int burst_steps = 0, bursts = 0;
+  bool was = false;
+  for (int i = 0; i < 500000; ++i) {  // 1000 s straight ahead
+    odo.update(0.02, 0.02, dt, rng);
+    burst_steps += odo.inSlipBurst();
+    bursts += odo.inSlipBurst() && !was;
+    was = odo.inSlipBurst();
+  }
+  // ~200 bursts (Poisson), each 0.5 s: about 10 % of the time in a burst.
+  EXPECT_NEAR(bursts, 1000 * e.slip_burst_rate / (1.0 + e.slip_burst_rate * 0.5), 45);
+  EXPECT_NEAR(burst_steps * dt / 1000.0, 0.09, 0.02);
+  // A straight drive no longer reads straight: each burst turns the estimate.
+  EXPECT_GT(std::fabs(odo.pose().yaw), 0.1);
+  // At rest nothing starts.
+  WheelOdometry still(params(), e);
+  for (int i = 0; i < 100000; ++i) still.update(0.0, 0.0, dt, rng);
+  EXPECT_FALSE(still.inSlipBurst());
+  EXPECT_EQ(still.pose().x, 0.0);
+}
+
+TEST(WheelOdometry, BadErrorsAreRefusedNamingTheField) {
+  OdometryErrors e;
+  e.slip_burst_rate = -1.0;
+  EXPECT_THROW(validate(e), std::invalid_argument);
+  e = OdometryErrors{};
+  e.slip_burst_duration = 0.0;
+  EXPECT_THROW(validate(e), std::invalid_argument);
+  e = OdometryErrors{};
+  e.left_radius_error = -1.0;
+  EXPECT_THROW(validate(e), std::invalid_argument);
+  EXPECT_NO_THROW(validate(OdometryErrors{}));
+}

@@ -703,3 +703,59 @@ TEST(Simulator, ShippedWorldConfigRatesAreValid) {
   EXPECT_EQ(laser, std::lround(10 * p.laser.rate));
   EXPECT_EQ(camera, std::lround(10 * p.camera_rate));
 }
+
+TEST(Simulator, NoReturnsAndSpuriousReturns) {
+  SimulatorParams p = quiet();
+  p.laser.no_return_probability = 1.0;
+  {
+    Simulator sim(wallAtTwo(), shippedRobot("benchmark"), p, Pose2{});
+    std::vector<float> r;
+    sim.scan(&r);
+    for (float v : r) EXPECT_TRUE(std::isinf(v) && v > 0) << "glass everywhere: " << v;
+  }
+  p.laser.no_return_probability = 0.0;
+  p.laser.spurious_probability = 1.0;
+  Simulator clean(wallAtTwo(), shippedRobot("benchmark"), quiet(), Pose2{});
+  Simulator dusty(wallAtTwo(), shippedRobot("benchmark"), p, Pose2{});
+  std::vector<float> a, b;
+  clean.scan(&a);
+  dusty.scan(&b);
+  int shorter = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_TRUE(std::isfinite(b[i])) << i;
+    EXPECT_GE(b[i], p.laser.range_min - 1e-6);
+    if (std::isfinite(a[i])) {
+      EXPECT_LE(b[i], a[i] + 1e-5) << "a spurious return is never beyond the true one";
+      shorter += b[i] < a[i] - 0.01;
+    }
+  }
+  EXPECT_GT(shorter, 100);
+}
+
+TEST(Simulator, APersonWalksIntoTheScanAndWaitsForTheRobot) {
+  // A person walking a loop across the robot's line of sight, 1 m ahead, and back.
+  Scene s = wallAtTwo();
+  Solid person = box("person", 1.0, -1.5, 0.5, 0.5, 1.7);
+  person.shape = SolidShape::kCylinder;
+  person.path = {{1.0, -1.5}, {1.0, 1.5}};
+  person.speed = 1.0;
+  s.solids.push_back(person);
+  SimulatorParams p = quiet();
+  Simulator sim(s, shippedRobot("benchmark"), p, Pose2{});
+  std::vector<float> before, r;
+  sim.scan(&before);
+  const std::size_t ahead = before.size() / 2;
+  EXPECT_GT(before[ahead], 1.5) << "at the start the wall, 2 m off, is what is ahead";
+  while (sim.time() < 1.5) sim.step();  // it crosses y = 0 at t = 1.5
+  sim.scan(&r);
+  EXPECT_NEAR(r[ahead], 1.0 - 0.25 - shippedRobot("benchmark").laser_in_base.translation().x(),
+              0.02)
+      << "the person stands in front of the laser";
+  // Standing in its way: the robot placed on the person's path; it waits short of it.
+  Simulator blocked(s, shippedRobot("benchmark"), p, Pose2{1.0, 0.3, 0.0});
+  while (blocked.time() < 6.0) blocked.step();
+  EXPECT_EQ(blocked.collisions(), 0u) << "the person never walks into the robot";
+  const Pose2 truth = blocked.truePose();
+  EXPECT_NEAR(truth.x, 1.0, 1e-6) << "nor pushes it";
+  EXPECT_NEAR(truth.y, 0.3, 1e-6);
+}

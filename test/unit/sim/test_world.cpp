@@ -133,3 +133,47 @@ TEST(ShippedWorlds, EveryWorldLoads) {
   }
   EXPECT_GE(n, 1);
 }
+
+TEST_F(WorldFile, PeopleAndConditions) {
+  const World w = loadWorld(write(
+      "map: m.yaml\nlaser: {dropout_probability: 0.02, spurious_probability: 0.01}\n"
+      "odometry: {slip_burst_rate: 0.1, slip_burst_gain: 0.5}\nsolids:\n"
+      "  - {name: walker, cylinder: [0.25, 1.7], path: [[1, 1], [3, 1], [3, 2]], speed: 1.2}\n"));
+  ASSERT_EQ(w.solids.size(), 1u);
+  const Solid& p = w.solids[0];
+  ASSERT_EQ(p.path.size(), 3u);
+  EXPECT_DOUBLE_EQ(p.speed, 1.2);
+  EXPECT_DOUBLE_EQ(p.pose.translation().x(), 1.0) << "starts at the first waypoint";
+  EXPECT_DOUBLE_EQ(p.pose.translation().z(), 0.85);
+  EXPECT_DOUBLE_EQ(*w.conditions.laser_dropout_probability, 0.02);
+  EXPECT_DOUBLE_EQ(*w.conditions.laser_spurious_probability, 0.01);
+  EXPECT_FALSE(w.conditions.laser_no_return_probability.has_value());
+  EXPECT_DOUBLE_EQ(*w.conditions.slip_burst_rate, 0.1);
+  EXPECT_DOUBLE_EQ(*w.conditions.slip_burst_gain, 0.5);
+  EXPECT_FALSE(w.conditions.slip_stddev.has_value());
+  // Along the closed loop (perimeter 2 + 1 + sqrt 5): start, corner, back on the first leg.
+  EXPECT_TRUE(pointOnLoop(p.path, 0.0).isApprox(Eigen::Vector2d(1, 1)));
+  EXPECT_TRUE(pointOnLoop(p.path, 2.5).isApprox(Eigen::Vector2d(3, 1.5)));
+  EXPECT_TRUE(pointOnLoop(p.path, 3.0 + std::sqrt(5.0) + 0.5).isApprox(Eigen::Vector2d(1.5, 1)));
+}
+
+TEST_F(WorldFile, BadPeopleAndConditions) {
+  expectError("map: m.yaml\nsolids:\n  - {cylinder: [0.2, 1], path: [[0, 0]], speed: 1}\n",
+              "at least two [x, y] waypoints");
+  expectError("map: m.yaml\nsolids:\n  - {cylinder: [0.2, 1], path: [[0, 0], [1, 0]]}\n",
+              "no 'speed'");
+  expectError("map: m.yaml\nsolids:\n  - {cylinder: [0.2, 1], path: [[0, 0], [1, 0]], speed: 9}\n",
+              "speed must be in (0, 5]");
+  expectError("map: m.yaml\nsolids:\n  - {cylinder: [0.2, 1], at: [0, 0], speed: 1}\n",
+              "a 'speed' but no 'path'");
+  expectError(
+      "map: m.yaml\nsolids:\n  - {cylinder: [0.2, 1], at: [0, 0], path: [[0, 0], [1, 0]], "
+      "speed: 1}\n",
+      "both 'at' and 'path'");
+  expectError("map: m.yaml\nlaser: {dropout_probability: 1.5}\n",
+              "laser.dropout_probability must be in [0, 1]");
+  expectError("map: m.yaml\nlaser: {drop: 0.1}\n", "unknown field 'laser.drop'");
+  expectError("map: m.yaml\nodometry: [1, 2]\n", "'odometry' must be a mapping");
+  expectError("map: m.yaml\nodometry: {slip_burst_duration: 0}\n",
+              "odometry.slip_burst_duration must be in");
+}
