@@ -203,6 +203,8 @@ catkin_install_python(PROGRAMS
   scripts/trial_node.py
   scripts/experiment.py
   scripts/replay.py
+  scripts/soak_node.py
+  scripts/soak.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(WHEREAMI_FUZZ)
@@ -321,6 +323,8 @@ if(CATKIN_ENABLE_TESTING)
   # Navigation's bar: the paper's route, 10 of 10 per robot in the arena and the office
   # (~8 min; WHEREAMI_SKIP_LONG_TESTS=1 skips it).
   catkin_add_nosetests(test/ros/test_paper_route.py)
+  # The soak's runner and watch, 72 s of it.
+  catkin_add_nosetests(test/ros/test_soak_cli.py)
   # replay end to end on the real robot's bag (../shared/data/real; skipped without it).
   catkin_add_nosetests(test/ros/test_replay_cli.py)
 endif()

@@ -1,0 +1,99 @@
+"""whereami_tools.soak's judge on made-up samples: a clean soak passes every target; a leak, a
+crash, a restart, a stall, a goal never answered and a drifting localiser each fail theirs."""
+import math
+import os
+import tempfile
+import unittest
+
+from whereami_tools import soak
+
+NODES = ("world", "mcl")
+
+
+def rows(hours=2.0, period=60.0, leak_mb_per_h=0.0, rmse=(0.03, 0.03), dead_after=None,
+         restart_at=None, stall_at=None, seed_rss=20.0):
+    out = []
+    n = int(hours * 3600 / period) + 1
+    for k in range(n):
+        t = k * period
+        err = rmse[0] if t < hours * 1800 else rmse[1]
+        r = {"wall_s": "%.1f" % t, "sim_s": "%.1f" % (2 * t if stall_at is None or k < stall_at
+                                                      else 2 * stall_at * period),
+             "goals_ended": k // 3, "driving": "1", "mcl_updates": 10 * k,
+             "mcl_sq_sum": "%.6f" % (20 * err * err), "mcl_count": 20,
+             "ekf_sq_sum": "%.6f" % (20 * 0.01 ** 2), "ekf_count": 20}
+        for i, name in enumerate(NODES):
+            # a little noise that averages out, and the leak
+            rss = seed_rss + i + 0.2 * math.sin(k * 1.7) + leak_mb_per_h * t / 3600.0
+            pid = 100 + i
+            if restart_at is not None and name == "mcl" and k >= restart_at:
+                pid = 900
+            if dead_after is not None and name == "mcl" and k > dead_after:
+                pid, rss = 0, float("nan")
+            r[name + "_pid"] = str(pid)
+            r[name + "_rss_mb"] = "%.3f" % rss
+            r[name + "_cpu_s"] = "%.2f" % (0.05 * t)
+        out.append(r)
+    return out
+
+
+def verdicts_of(rs, goals=(), hours=2.0):
+    _, v = soak.judge(rs, list(goals), [], hours, 600.0, nodes=NODES)
+    return {name.split(" ")[0] + (" " + name.split(" ")[1] if name.startswith("no") else ""):
+            passed for name, passed, _ in v}
+
+
+class JudgeTest(unittest.TestCase):
+    def test_a_clean_soak_passes_everything(self):
+        out, v = soak.judge(rows(), [{"outcome": "reached"}] * 5, [], 2.0, 600.0, nodes=NODES)
+        self.assertTrue(all(p for _, p, _ in v), v)
+        self.assertAlmostEqual(out["nodes"]["world"]["cpu_share"], 0.05, places=6)
+        self.assertAlmostEqual(out["mcl_rmse_first"], 0.03, places=6)
+        self.assertLess(abs(out["nodes"]["mcl"]["rss_growth_mb_per_h"]), 0.2)
+        self.assertEqual(out["goals_reached"], 5)
+
+    def test_a_leak_of_two_mb_an_hour_fails_memory(self):
+        v = verdicts_of(rows(leak_mb_per_h=2.0))
+        self.assertFalse(v["RSS"])
+        self.assertTrue(v["no crash"])
+
+    def test_a_node_that_dies_or_restarts_is_a_crash(self):
+        self.assertFalse(verdicts_of(rows(dead_after=30))["no crash"])
+        self.assertFalse(verdicts_of(rows(restart_at=30))["no crash"])
+
+    def test_sim_time_standing_still_is_a_hang(self):
+        self.assertFalse(verdicts_of(rows(stall_at=50))["no hang"])
+
+    def test_a_goal_never_answered_is_a_hang(self):
+        self.assertFalse(verdicts_of(rows(), goals=[{"outcome": "no answer"}])["no hang"])
+
+    def test_a_localiser_that_drifts_fails_accuracy(self):
+        self.assertFalse(verdicts_of(rows(rmse=(0.03, 0.08)))["MCL"])
+        self.assertTrue(verdicts_of(rows(rmse=(0.03, 0.035)))["MCL"])
+
+    def test_a_short_soak_is_not_a_full_one(self):
+        v = verdicts_of(rows(hours=1.0), hours=2.0)
+        self.assertFalse(v["ran"])
+
+    def test_slope(self):
+        self.assertAlmostEqual(soak.slope_per_hour([(0, 1.0), (1800, 2.0), (3600, 3.0)]), 2.0)
+        self.assertIsNone(soak.slope_per_hour([(0, 1.0), (10, 2.0)]))
+
+    def test_the_summary_is_written(self):
+        out, v = soak.judge(rows(hours=0.5), [], ["mcl is gone"], 0.5, 300.0, nodes=NODES)
+        path = os.path.join(tempfile.mkdtemp(), "summary.md")
+        soak.write_summary(path, {"robot": "benchmark", "world_name": "office", "hours": 0.5,
+                                  "real_time_factor": 2.0, "seed": 1}, out, v)
+        with open(path) as f:
+            text = f.read()
+        self.assertIn("| no crash | pass |", text)
+        self.assertIn("mcl is gone", text)
+
+    def test_bad_arguments_are_refused(self):
+        for argv in (["--hours", "0"], ["--hours", "nan"], ["--real-time-factor", "-1"]):
+            with self.assertRaises(soak.SoakError):
+                soak.parse_args(argv)
+
+
+if __name__ == "__main__":
+    unittest.main()
