@@ -1,13 +1,16 @@
 // libFuzzer: a laser scan and its mount as the localisers receive them (sensor_msgs/LaserScan
 // and the base->laser transform, every field from the input, NaN and inf included), through
 // ros_conv::checkScan, laserMountFrom, scanLimits and planarScanFrom, and the MCL's likelihood
-// field weighing it. A scan the check passes must give finite bearings and ranges within the
-// limits, and a finite weight; one it refuses must say why.
+// field weighing it, then the EKF's scan points and registration (ekf::scanToPoints,
+// ekf::matchScan) from a guess in the input. A scan the check passes must give finite bearings
+// and ranges within the limits, and a finite weight; one it refuses must say why; the
+// registration must give a finite covariance, and a finite pose when it converges.
 #include <sensor_msgs/LaserScan.h>
 
 #include <cmath>
 #include <cstring>
 
+#include "whereami/ekf/scan_matcher.hpp"
 #include "whereami/map/occupancy_grid.hpp"
 #include "whereami/mcl/likelihood_map.hpp"
 #include "whereami/mcl/sensor_model.hpp"
@@ -40,6 +43,16 @@ const whereami::mcl::LikelihoodMap& room() {
   return map;
 }
 
+const whereami::ekf::ScanMatchMap& matchRoom() {
+  static const whereami::ekf::ScanMatchMap map = [] {
+    whereami::map::OccupancyGrid g(40, 30, 0.1, {}, whereami::map::OccupancyGrid::kFree);
+    for (int x = 0; x < 40; ++x) g.at(x, 0) = g.at(x, 29) = whereami::map::OccupancyGrid::kOccupied;
+    for (int y = 0; y < 30; ++y) g.at(0, y) = g.at(39, y) = whereami::map::OccupancyGrid::kOccupied;
+    return whereami::ekf::ScanMatchMap(g);
+  }();
+  return map;
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
@@ -63,6 +76,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const double node_min = r.next<double>(), node_max = r.next<double>();
   const int max_beams = r.next<int8_t>();
   const bool intensities = r.next<uint8_t>() & 1;
+  const double gx = r.next<double>(), gy = r.next<double>(), ga = r.next<double>();  // EKF guess
   while (r.n >= sizeof(float)) scan.ranges.push_back(r.next<float>());
   if (intensities) scan.intensities.assign(scan.ranges.size(), 1.0f);
 
@@ -102,6 +116,28 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     for (double l : likelihood) {
       if (std::isnan(l) || (!log_domain && l < 0.0)) __builtin_trap();
     }
+  }
+  // The EKF's registration of the same scan (ekf_node's path: the points, then the matcher on
+  // the same room), from a guess in the input: every matcher status is an answer, but a
+  // non-finite covariance or a converged pose that is not finite is a bug.
+  if (!(std::isfinite(gx) && std::isfinite(gy) && std::isfinite(ga))) return 0;
+  const auto ekf_limits = conv::scanLimits(scan, node_min, node_max, 0);
+  if (!(ekf_limits.range_min < ekf_limits.range_max)) return 0;
+  std::size_t skipped = 0;
+  const auto points = whereami::ekf::scanToPoints(
+      scan.ranges, mount.flipped ? -scan.angle_min : scan.angle_min,
+      mount.flipped ? -scan.angle_increment : scan.angle_increment, ekf_limits.range_min,
+      ekf_limits.range_max, whereami::geometry::Pose2{mount.x, mount.y, mount.yaw}, &skipped);
+  for (const auto& p : points) {
+    if (!p.allFinite()) __builtin_trap();
+  }
+  const whereami::ekf::ScanMatchResult m =
+      whereami::ekf::matchScan(matchRoom(), points, whereami::geometry::Pose2{gx, gy, ga}, {},
+                               Eigen::Vector2d(mount.x, mount.y));
+  if (!m.covariance.allFinite()) __builtin_trap();
+  if (m.converged && !(std::isfinite(m.base_in_map.x) && std::isfinite(m.base_in_map.y) &&
+                       std::isfinite(m.base_in_map.yaw))) {
+    __builtin_trap();
   }
   return 0;
 }

@@ -72,10 +72,11 @@ def main():
     write("image", "padded.bin", image(1, 1, 2, 5, bytes(range(10))))
     write("image", "mono8.bin", image(4, 2, 2, 2, bytes(4)))
     # laser_scan: mount (7 doubles), 7 floats of the scan, node min/max (2 doubles), max_beams
-    # (int8), intensities flag, then the ranges
-    def scan(mount, head, node, beams, flag, ranges):
+    # (int8), intensities flag, the EKF's guess (3 doubles), then the ranges
+    def scan(mount, head, node, beams, flag, ranges, guess=(2.0, 1.5, 0.1)):
         return (struct.pack("<7d", *mount) + struct.pack("<7f", *head) + struct.pack("<2d", *node)
-                + struct.pack("<bB", beams, flag) + struct.pack("<%df" % len(ranges), *ranges))
+                + struct.pack("<bB", beams, flag) + struct.pack("<3d", *guess)
+                + struct.pack("<%df" % len(ranges), *ranges))
     level = (0.1, 0.0, 0.2, 0.0, 0.0, 0.0, 1.0)
     write("laser_scan", "level.bin", scan(level, (-1.5, 1.5, 0.5, 0.0, 0.1, 0.1, 10.0),
                                           (0.0, 0.0), 60, 1, [1.0, 2.0, float("inf"), 0.05,

@@ -239,6 +239,16 @@ std::vector<Eigen::Vector2d> scanToPoints(const std::vector<float>& ranges, doub
 
 namespace {
 
+/// floor(v) as a cell index. A value beyond int's range (a point or a guess far off the map:
+/// a wild mount transform or odometry) becomes an index far off any grid, which every lookup
+/// treats as outside, instead of an undefined conversion.
+int cellIndex(double v) {
+  constexpr double kFar = 1 << 30;
+  if (!(v > -kFar)) return -(1 << 30);  // NaN too
+  if (!(v < kFar)) return 1 << 30;
+  return static_cast<int>(std::floor(v));
+}
+
 struct Candidate {
   int angle = 0;       ///< index into the angle table
   int dx = 0, dy = 0;  ///< cells from the guess
@@ -298,12 +308,12 @@ class CoarseSearch {
       for (std::size_t i = 0; i < n_; ++i) {
         const double x = guess_in_grid.x + c * points[i].x() - s * points[i].y();
         const double y = guess_in_grid.y + s * points[i].x() + c * points[i].y();
-        cx_[a * n_ + i] = static_cast<int>(std::floor(x * inv_res));
-        cy_[a * n_ + i] = static_cast<int>(std::floor(y * inv_res));
+        cx_[a * n_ + i] = cellIndex(x * inv_res);
+        cy_[a * n_ + i] = cellIndex(y * inv_res);
         const double bx = guess_in_grid.x + c * behind[i].x() - s * behind[i].y();
         const double by = guess_in_grid.y + s * behind[i].x() + c * behind[i].y();
-        bx_[a * n_ + i] = static_cast<int>(std::floor(bx * inv_res));
-        by_[a * n_ + i] = static_cast<int>(std::floor(by * inv_res));
+        bx_[a * n_ + i] = cellIndex(bx * inv_res);
+        by_[a * n_ + i] = cellIndex(by * inv_res);
       }
     }
   }
@@ -474,7 +484,7 @@ bool crossesOccupied(const ScanMatchMap& map, const Eigen::Vector2d& from,
   const Eigen::Vector2d u = d / length;
   for (double t = 0.0; t < length - margin;) {
     const Eigen::Vector2d q = (from + t * u) / res;
-    const int cx = static_cast<int>(std::floor(q.x())), cy = static_cast<int>(std::floor(q.y()));
+    const int cx = cellIndex(q.x()), cy = cellIndex(q.y());
     if (cx < 0 || cy < 0 || cx >= map.width() || cy >= map.height()) return false;
     if (map.occupied(cx, cy)) return true;
     t += std::max(map.cellSignedDistance(cx, cy) - 0.75 * res, 0.5 * res);

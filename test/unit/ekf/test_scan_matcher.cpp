@@ -670,6 +670,28 @@ TEST(ScanMatcherTest, ScanOffTheMapFindsNoCoarseFit) {
   EXPECT_EQ(r.status, ScanMatchStatus::kNoCoarseFit);
 }
 
+// A fuzz finding (fuzz_laser_scan): points or a guess so far off the map that their cells are
+// beyond int's range made the coarse search's float-to-int conversion undefined (UBSan:
+// "-1.0148e+271 is outside the range of representable values of type 'int'"). They are now
+// cells far off the grid: no fit, a clean failure.
+TEST(ScanMatcherTest, PointsAndGuessesBeyondAnyGridFailCleanly) {
+  const OccupancyGrid grid = syntheticRoom();
+  const LikelihoodMap world(grid);
+  const ScanMatchMap map(grid);
+  Rng rng(73);
+  const auto near = simulateScan(world, {3.5, 2.5, 0.2}, 0.0, rng);
+  std::vector<Eigen::Vector2d> wild = near;
+  for (auto& p : wild) p *= 1e270;
+  for (const auto& [points, guess] :
+       {std::pair{wild, Pose2{3.5, 2.5, 0.2}}, std::pair{near, Pose2{-1e271, 1e300, 0.0}},
+        std::pair{near, Pose2{3e9, -3e9, 1.0}}}) {
+    const ScanMatchResult r = matchLaser(map, points, guess);
+    EXPECT_FALSE(r.converged);
+    EXPECT_TRUE(r.covariance.allFinite());
+    EXPECT_FALSE(r.reason.empty());
+  }
+}
+
 TEST(ScanMatcherTest, IterationLimitAndOffsetLimitFail) {
   const OccupancyGrid grid = syntheticRoom();
   const LikelihoodMap world(grid);
