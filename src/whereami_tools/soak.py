@@ -263,7 +263,10 @@ def main(argv=None, root=None):
         port = free_port()
         env = dict(os.environ, ROS_MASTER_URI="http://127.0.0.1:%d" % port, ROS_IP="127.0.0.1")
         env.pop("ROS_HOSTNAME", None)
-        cmd = ["roslaunch", "-p", str(port), "--disable-title", "whereami", "soak.launch",
+        # By its path: a workspace can hold the package more than once (an install and a
+        # sanitized install beside the source), and roslaunch refuses to choose.
+        cmd = ["roslaunch", "-p", str(port), "--disable-title",
+               os.path.join(root, "launch", "soak.launch"),
                "robot:=%s" % a.robot, "world:=%s" % world, "hours:=%r" % a.hours,
                "real_time_factor:=%r" % a.real_time_factor, "seed:=%d" % a.seed,
                "out:=%s" % out, "sample_period:=%r" % period]

@@ -12,6 +12,7 @@ import unittest
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, os.path.join(ROOT, "src"))
+sys.path.insert(0, HERE)  # nosetests runs from the build folder
 from test_experiment_cli import kept_dir  # noqa: E402
 from whereami_tools import pace  # noqa: E402
 
