@@ -33,23 +33,21 @@ struct Reader {
   }
 };
 
+// A 4 x 3 m room with one-cell walls, as the MCL and the EKF each see it.
+whereami::map::OccupancyGrid roomGrid() {
+  whereami::map::OccupancyGrid g(40, 30, 0.1, {}, whereami::map::OccupancyGrid::kFree);
+  for (int x = 0; x < 40; ++x) g.at(x, 0) = g.at(x, 29) = whereami::map::OccupancyGrid::kOccupied;
+  for (int y = 0; y < 30; ++y) g.at(0, y) = g.at(39, y) = whereami::map::OccupancyGrid::kOccupied;
+  return g;
+}
+
 const whereami::mcl::LikelihoodMap& room() {
-  static const whereami::mcl::LikelihoodMap map = [] {
-    whereami::map::OccupancyGrid g(40, 30, 0.1, {}, whereami::map::OccupancyGrid::kFree);
-    for (int x = 0; x < 40; ++x) g.at(x, 0) = g.at(x, 29) = whereami::map::OccupancyGrid::kOccupied;
-    for (int y = 0; y < 30; ++y) g.at(0, y) = g.at(39, y) = whereami::map::OccupancyGrid::kOccupied;
-    return whereami::mcl::LikelihoodMap(g);
-  }();
+  static const whereami::mcl::LikelihoodMap map(roomGrid());
   return map;
 }
 
 const whereami::ekf::ScanMatchMap& matchRoom() {
-  static const whereami::ekf::ScanMatchMap map = [] {
-    whereami::map::OccupancyGrid g(40, 30, 0.1, {}, whereami::map::OccupancyGrid::kFree);
-    for (int x = 0; x < 40; ++x) g.at(x, 0) = g.at(x, 29) = whereami::map::OccupancyGrid::kOccupied;
-    for (int y = 0; y < 30; ++y) g.at(0, y) = g.at(39, y) = whereami::map::OccupancyGrid::kOccupied;
-    return whereami::ekf::ScanMatchMap(g);
-  }();
+  static const whereami::ekf::ScanMatchMap map(roomGrid());
   return map;
 }
 

@@ -159,6 +159,19 @@ def release_port(port):
         _PORTS_HELD.discard(port)
 
 
+def stop_launch(proc, grace):
+    """Take down a roslaunch started in a session of its own: SIGINT (roslaunch stops its
+    nodes), and SIGKILL to the whole group after `grace` s if it is still there."""
+    if proc.poll() is not None:
+        return
+    os.killpg(proc.pid, signal.SIGINT)
+    try:
+        proc.wait(timeout=grace)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+
+
 # roslaunch found something other than a master on the port it was given
 MASTER_CLASH = ("unknown method name", "is not a ROS master",
                 "run_id on parameter server does not match declared run_id",
@@ -229,12 +242,7 @@ class Runner:
                 rc = proc.wait(timeout=wall_limit)
             except subprocess.TimeoutExpired:
                 rc = None
-                os.killpg(proc.pid, signal.SIGINT)
-                try:
-                    proc.wait(timeout=30)
-                except subprocess.TimeoutExpired:
-                    os.killpg(proc.pid, signal.SIGKILL)
-                    proc.wait()
+                stop_launch(proc, 30)
             finally:
                 with self.lock:
                     self.procs.pop(t["trial"], None)

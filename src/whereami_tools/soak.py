@@ -20,10 +20,8 @@ import argparse
 import csv
 import math
 import os
-import signal
 import subprocess
 import sys
-import time
 
 RSS_GROWTH_LIMIT_MB_PER_H = 1.0
 RMSE_RATIO_LIMIT = 1.1
@@ -129,14 +127,15 @@ def judge(rows, goals, events, hours, warmup_s, nodes=WATCHED):
         if g is not None and g > RSS_GROWTH_LIMIT_MB_PER_H:
             growing.append("%s %+.2f MB/h" % (name, g))
     measured = [n for n, s in per_node.items() if s["rss_growth_mb_per_h"] is not None]
+    if not measured:
+        what = "too few samples after the warm-up"
+    elif growing:
+        what = "growing: " + ", ".join(growing)
+    else:
+        worst = max(measured, key=lambda n: per_node[n]["rss_growth_mb_per_h"])
+        what = "worst %s %+.2f MB/h" % (worst, per_node[worst]["rss_growth_mb_per_h"])
     verdicts.append(("RSS growth <= %.0f MB/h per node after the warm-up"
-                     % RSS_GROWTH_LIMIT_MB_PER_H, bool(measured) and not growing,
-                     ("worst %s" % max(("%s %+.2f MB/h" % (n, per_node[n]["rss_growth_mb_per_h"])
-                                        for n in measured),
-                                       key=lambda s: float(s.split()[1])))
-                     if measured and not growing else
-                     ("too few samples after the warm-up" if not measured
-                      else "growing: " + ", ".join(growing))))
+                     % RSS_GROWTH_LIMIT_MB_PER_H, bool(measured) and not growing, what))
     # accuracy: first vs last window
     span = min(3600.0, wall_end / 2.0)
     first = window_rmse(rows, "mcl", 0.0, span)
@@ -259,7 +258,7 @@ def main(argv=None, root=None):
         cfg = {"robot": a.robot, "world": world,
                "world_name": os.path.splitext(os.path.basename(world))[0], "hours": a.hours,
                "real_time_factor": a.real_time_factor, "seed": a.seed}
-        from whereami_tools.experiment import free_port, release_port
+        from whereami_tools.experiment import free_port, release_port, stop_launch
         port = free_port()
         env = dict(os.environ, ROS_MASTER_URI="http://127.0.0.1:%d" % port, ROS_IP="127.0.0.1")
         env.pop("ROS_HOSTNAME", None)
@@ -286,13 +285,7 @@ def main(argv=None, root=None):
             except subprocess.TimeoutExpired:
                 pass
             finally:
-                if proc.poll() is None:
-                    os.killpg(proc.pid, signal.SIGINT)
-                    try:
-                        proc.wait(timeout=60)
-                    except subprocess.TimeoutExpired:
-                        os.killpg(proc.pid, signal.SIGKILL)
-                        proc.wait()
+                stop_launch(proc, 60)
                 release_port(port)
         rows = read_csv(os.path.join(out, "samples.csv"))
         goals = read_csv(os.path.join(out, "goals.csv"))
