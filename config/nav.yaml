@@ -20,6 +20,8 @@ progress_reset_distance: 1.0     # [m] the remaining route must shrink by this t
 max_bumps: 5                     # contacts per goal before the goal is aborted
 bump_debounce: 1.0               # [s] contacts closer together than this are one bump (a robot braking against what it hit)
 localisation_timeout: 5.0        # [s] without a robot pose (tf) or laser before the goal is aborted (stopped at once)
+localisation_jump_distance: 0.5  # [m] a localiser correction moving the robot's pose more than this clears the sensor marks (<= 0: off)
+localisation_jump_angle: 0.5     # [rad] ... or turning it more than this
 xy_goal_tolerance: 0.05          # [m] arrival: position within this (both controllers)
 yaw_goal_tolerance: 0.05         # [rad] arrival: heading within this
 latch_xy_goal_tolerance: true    # once the position is reached, only turn on the spot

@@ -172,9 +172,14 @@ ControlResult DwaController::computeVelocity(const ControlInput& in) {
   // The dynamic window.
   const double vmin = std::max(lim.min_vel_x, in.velocity.v - lim.acc_lim_x * in.dt);
   double vmax = std::min(lim.max_vel_x, in.velocity.v + lim.acc_lim_x * in.dt);
-  if (final_goal) {
-    // Slow enough to stop at the goal: v <= sqrt(2 a d), with half the braking.
-    vmax = std::min(vmax, std::max(0.05, std::sqrt(lim.acc_lim_x * dist_to_goal)));
+  {
+    // Slow enough to stop at the goal: v <= sqrt(2 b d), a profile that braking at b follows,
+    // with b a quarter of acc_lim_x. Braking is asked of the measured speed a period at a
+    // time, so a base that lags its commands, or a cycle that comes late on a loaded machine,
+    // brakes at less than the limit: with b = a/2 (the bound before) the robot fell behind the
+    // profile, came in at 0.45 m/s and stopped 0.10 m past its goal (CI, 2026-12-22). Applied
+    // whether or not the plan's last cell is free; far from the goal it is above max_vel_x.
+    vmax = std::min(vmax, std::max(0.05, std::sqrt(0.5 * lim.acc_lim_x * dist_to_goal)));
     vmax = std::max(vmax, vmin);
   }
   const double wmin = std::max(-lim.max_vel_theta, in.velocity.w - lim.acc_lim_theta * in.dt);

@@ -128,6 +128,8 @@ std::vector<ParamRef> paramTable(NavNodeParams* p) {
       {"max_bumps", &s.max_bumps},
       {"bump_debounce", &s.bump_debounce},
       {"localisation_timeout", &s.localisation_timeout},
+      {"localisation_jump_distance", &s.localisation_jump_distance},
+      {"localisation_jump_angle", &s.localisation_jump_angle},
       {"xy_goal_tolerance", &s.tolerance.xy_goal_tolerance},
       {"yaw_goal_tolerance", &s.tolerance.yaw_goal_tolerance},
       {"latch_xy_goal_tolerance", &s.tolerance.latch_xy_goal_tolerance},

@@ -85,6 +85,9 @@ void validate(const SupervisorParams& p) {
   if (p.max_bumps < 1) throw std::invalid_argument("max_bumps must be >= 1");
   if (!(p.bump_debounce >= 0.0)) throw std::invalid_argument("bump_debounce must be >= 0");
   positive(p.localisation_timeout, "localisation_timeout");
+  if (!std::isfinite(p.localisation_jump_distance) || !std::isfinite(p.localisation_jump_angle)) {
+    throw std::invalid_argument("localisation_jump_distance and _angle must be finite");
+  }
   if (!(p.default_tolerance >= 0.0)) throw std::invalid_argument("default_tolerance must be >= 0");
   positive(p.tolerance.xy_goal_tolerance, "xy_goal_tolerance");
   positive(p.tolerance.yaw_goal_tolerance, "yaw_goal_tolerance");
@@ -320,6 +323,43 @@ void Supervisor::abort(const std::string& why) {
   plan_.clear();
   local_plan_.clear();
   event("aborted: " + why);
+}
+
+bool Supervisor::watchLocalisation(const CycleInput& in) {
+  if (!in.pose_ok) return false;
+  // map <- odom = (map <- base) (odom <- base)^-1
+  const geometry::Pose2 odom_in_map = in.robot_global.compose(in.robot_local.inverse());
+  const bool had = have_odom_in_map_;
+  const geometry::Pose2 before = odom_in_map_;
+  have_odom_in_map_ = true;
+  odom_in_map_ = odom_in_map;
+  if (!had || params_.localisation_jump_distance <= 0.0) return false;
+  // Where the old correction put the robot, against where the new one does.
+  const geometry::Pose2 was = before.compose(in.robot_local);
+  const double moved = std::hypot(in.robot_global.x - was.x, in.robot_global.y - was.y);
+  const double turned = std::fabs(geometry::normalizeAngle(in.robot_global.yaw - was.yaw));
+  if (moved <= params_.localisation_jump_distance &&
+      !(params_.localisation_jump_angle > 0.0 && turned > params_.localisation_jump_angle)) {
+    return false;
+  }
+  global_->clear();  // the laser's and the bumper's marks, made under the old pose
+  if (auto* o = local_->layer<ObstacleLayer>()) {
+    o->clear();  // the laser's (it marks again at once); the bumper's stay, in odometry
+    local_->markDirty();
+  }
+  std::string what = fmt("the localiser's pose jumped %.2f m, %.2f rad", moved, turned) +
+                     fmt(" (from (%.2f, %.2f)", was.x, was.y) +
+                     fmt(" to (%.2f, %.2f)): cleared the marks made under the old pose",
+                         in.robot_global.x, in.robot_global.y);
+  if (active()) {
+    dropPlanRequest();  // made from where the robot is not
+    replan_now_ = true;
+    approach_.reset();
+    resetProgress(in);
+    what += "; planning again";
+  }
+  event(what);
+  return true;
 }
 
 void Supervisor::resetProgress(const CycleInput& in) {
@@ -589,8 +629,8 @@ CycleOutput Supervisor::step(const CycleInput& in) {
       // robot whose odometry never reads still, or that cannot settle on the aim, is taken as
       // arrived after kSettleTimeout while it is within the tolerance.
       if (settle_start_ < 0.0) settle_start_ = in.now;
-      const bool at_rest = std::fabs(in.velocity.v) <= kRestSpeed &&
-                           std::fabs(in.velocity.w) <= kRestYawRate;
+      const bool at_rest =
+          std::fabs(in.velocity.v) <= kRestSpeed && std::fabs(in.velocity.w) <= kRestYawRate;
       const bool settled = at_rest && approach_.yawAimed(in.robot_global, goal_);
       if (!settled && in.now - settle_start_ < kSettleTimeout) {
         out.cmd = approach_.rotateCommand(in.robot_global, goal_, in.velocity, params_.limits, dt);

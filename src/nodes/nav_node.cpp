@@ -552,6 +552,7 @@ class NavNode {
         if (supervisor_->active()) ROS_WARN_THROTTLE(5.0, "move_base: %s; stopped", buf);
       }
     }
+    supervisor_->watchLocalisation(in);  // a relocalisation clears what was marked before it
     updateCostmaps(in);
     const nav::CycleOutput out = supervisor_->step(in);
     if (out.driving) {
@@ -613,7 +614,8 @@ class NavNode {
     for (const auto& e : supervisor_->takeEvents()) {
       if (e.rfind("aborted", 0) == 0) {
         ROS_ERROR("move_base: %s", e.c_str());
-      } else if (e.rfind("recovery", 0) == 0 || e.rfind("bumped", 0) == 0) {
+      } else if (e.rfind("recovery", 0) == 0 || e.rfind("bumped", 0) == 0 ||
+                 e.rfind("the localiser's pose jumped", 0) == 0) {
         ROS_WARN("move_base: %s", e.c_str());
       } else {
         ROS_INFO("move_base: %s", e.c_str());

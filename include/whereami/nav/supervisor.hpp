@@ -62,8 +62,15 @@ struct SupervisorParams {
   double progress_reset_distance = 1.0;  ///< m of plan shortened that re-arms the recoveries
   int max_bumps = 5;                     ///< contacts per goal before aborting
   double bump_debounce = 1.0;            ///< s, contacts closer together are one bump
-  double localisation_timeout = 5.0;     ///< s without a robot pose (stopped at once) before aborting
-  double default_tolerance = 0.2;        ///< m, the planner's: a goal in an obstacle may move
+  double localisation_timeout = 5.0;  ///< s without a robot pose (stopped at once) before aborting
+  /// A correction of the localiser (map -> odom) that moves the robot's pose by more than this
+  /// (m), or turns it by more than localisation_jump_angle (rad), means the marks the laser and
+  /// the bumper made in the global costmap were placed under a pose now known wrong (a
+  /// relocalisation, a kidnapped robot): they are forgotten, with the laser's in the local
+  /// costmap (the odometry may have jumped too), and the plan is made again. <= 0: off.
+  double localisation_jump_distance = 0.5;
+  double localisation_jump_angle = 0.5;
+  double default_tolerance = 0.2;  ///< m, the planner's: a goal in an obstacle may move
   GoalTolerance tolerance;
   VelocityLimits limits;
 };
@@ -151,6 +158,11 @@ class Supervisor {
   void onContact(const Point2& contact_in_base, double now);
   /// The node replaced the map: replan.
   void onMapChanged();
+  /// Watch the localiser's correction (map -> odom, from the cycle's two poses) for a jump
+  /// (see SupervisorParams::localisation_jump_distance); on one, clear the marks and replan.
+  /// Called every cycle with a pose, goal or none, before the costmaps are updated. True on a
+  /// jump.
+  bool watchLocalisation(const CycleInput& in);
 
   CycleOutput step(const CycleInput& in);
 
@@ -203,8 +215,8 @@ class Supervisor {
   bool plan_pending_ = false;
   bool reachable_checked_ = false;
   // arrival: the goal is declared once the robot is at rest within both tolerances
-  static constexpr double kRestSpeed = 0.01;    ///< m/s
-  static constexpr double kRestYawRate = 0.02;  ///< rad/s
+  static constexpr double kRestSpeed = 0.01;     ///< m/s
+  static constexpr double kRestYawRate = 0.02;   ///< rad/s
   static constexpr double kSettleTimeout = 2.0;  ///< s
   double settle_start_ = -1.0;  ///< when it first stood within both tolerances (< 0: not)
   // progress
@@ -212,6 +224,9 @@ class Supervisor {
   double progress_time_ = 0.0;
   double remaining_at_recovery_ = INFINITY;
   double last_pose_time_ = -1.0;
+  // the localiser's correction, for jumps
+  bool have_odom_in_map_ = false;
+  geometry::Pose2 odom_in_map_;
   // recoveries
   std::vector<RecoveryKind> sequence_;
   std::size_t next_recovery_ = 0;

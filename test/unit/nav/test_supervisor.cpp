@@ -83,12 +83,15 @@ struct Rig {
     const nav::Twist2 cmd = out.driving ? out.cmd : nav::Twist2{};
     // A robot with `lag`: its speed moves only part of the way to the command each cycle
     // (and it coasts when no longer driven).
-    vel.v = lag * vel.v + (1.0 - lag) * cmd.v;
-    vel.w = lag * vel.w + (1.0 - lag) * cmd.w;
-    robot.x += vel.v * dt * std::cos(robot.yaw);
-    robot.y += vel.v * dt * std::sin(robot.yaw);
-    robot.yaw = whereami::geometry::normalizeAngle(robot.yaw + vel.w * dt);
-    t += dt;
+    // A cycle that comes `hold` periods late leaves the command on for that long.
+    for (int k = 0; k < hold; ++k) {
+      vel.v = lag * vel.v + (1.0 - lag) * cmd.v;
+      vel.w = lag * vel.w + (1.0 - lag) * cmd.w;
+      robot.x += vel.v * dt * std::cos(robot.yaw);
+      robot.y += vel.v * dt * std::sin(robot.yaw);
+      robot.yaw = whereami::geometry::normalizeAngle(robot.yaw + vel.w * dt);
+      t += dt;
+    }
     return out;
   }
 
@@ -117,6 +120,7 @@ struct Rig {
   nav::Twist2 vel;
   double t = 0.0, dt = 0.1;
   double lag = 0.0;  ///< 0: the robot's speed is the command's at once
+  int hold = 1;      ///< control periods each command stays on (a loaded machine's late cycles)
 };
 
 /// A ring of hits of radius r about (x, y), as a laser at its centre would see it.
@@ -297,7 +301,8 @@ TEST(Supervisor, GoalDeclaredOnlyAtRestWithinTheHeadingTolerance) {
     for (int i = 0; i < 50; ++i) rig.step();
     const double tol = rig.sup->params().tolerance.yaw_goal_tolerance;
     EXPECT_LE(std::fabs(whereami::geometry::normalizeAngle(rig.robot.yaw - M_PI / 2)), tol)
-        << "lag " << lag << "\n" << rig.eventLog();
+        << "lag " << lag << "\n"
+        << rig.eventLog();
     EXPECT_LT(std::hypot(rig.robot.x - 2.0, rig.robot.y - 1.0),
               rig.sup->params().tolerance.xy_goal_tolerance)
         << "lag " << lag;
@@ -576,4 +581,124 @@ TEST(Supervisor, APlannerThatNeverAnswersEndsInARecoveryWithTheReason) {
   rig.sup.reset();  // shutting down while it plans: the plan is cancelled, the thread joined
   EXPECT_EQ(never.finished(), 0);
   EXPECT_GE(never.cancelled(), 1);
+}
+
+namespace {
+
+/// The costmap's value at (x, y) after an update.
+std::uint8_t costAt(nav::LayeredCostmap& c, double x, double y, double now) {
+  c.update(now);
+  int cx, cy;
+  EXPECT_TRUE(c.costmap().worldToCell(x, y, &cx, &cy));
+  return c.costmap().at(cx, cy);
+}
+
+nav::CycleInput poses(double now, const Pose2& global, const Pose2& local) {
+  nav::CycleInput in;
+  in.now = now;
+  in.pose_ok = true;
+  in.robot_global = global;
+  in.robot_local = local;
+  return in;
+}
+
+}  // namespace
+
+TEST(Supervisor, AJumpOfTheLocaliserForgetsTheMarksMadeUnderTheOldPose) {
+  // The CI failure of 2026-12-22: a kidnapped robot's laser marked, under the localiser's
+  // wrong pose, phantoms in the global costmap; once it relocalised, one of them closed the
+  // short way round a pillar, the plan went the long way, and the controller (seeing no such
+  // thing in its own costmap) crept for 30 s.
+  Rig rig(roomMap());
+  nav::LaserObservation o;
+  o.origin = {1.0, 1.0};
+  o.ends = {{4.5, 2.0}};
+  o.hit = {true};
+  for (auto* c : {rig.global.get(), rig.local.get()}) {
+    c->layer<nav::ObstacleLayer>()->addObservation(o);
+    c->layer<nav::BumperLayer>()->addContact(kBox, {1.0, 1.0, 0.0}, {0.2, 0.0}, 0.0);
+  }
+  rig.local->centreOn(1.0, 1.0);
+  ASSERT_EQ(costAt(*rig.global, 4.5, 2.0, 0.0), nav::kLethal);
+  ASSERT_EQ(costAt(*rig.local, 1.25, 1.0, 0.0), nav::kLethal);  // the bumper's mark
+  // The first pose sets the reference; corrections of a few centimetres keep every mark.
+  EXPECT_FALSE(rig.sup->watchLocalisation(poses(0.0, {1.0, 1.0, 0.0}, {1.0, 1.0, 0.0})));
+  EXPECT_FALSE(rig.sup->watchLocalisation(poses(0.1, {1.08, 1.02, 0.05}, {1.0, 1.0, 0.0})));
+  EXPECT_FALSE(rig.sup->watchLocalisation(poses(0.2, {1.1, 1.0, 0.3}, {1.0, 1.0, 0.0})));
+  EXPECT_EQ(costAt(*rig.global, 4.5, 2.0, 0.2), nav::kLethal);
+  EXPECT_TRUE(rig.sup->takeEvents().empty());
+  // A relocalisation 1.4 m away: the global marks go, laser's and bumper's; the local
+  // costmap keeps its bumper mark (odometry did not jump) but the laser marks again.
+  EXPECT_TRUE(rig.sup->watchLocalisation(poses(0.3, {2.5, 1.0, 0.3}, {1.0, 1.0, 0.0})));
+  EXPECT_EQ(rig.global->layer<nav::BumperLayer>()->activeMarks(0.3), 0u);
+  EXPECT_LT(costAt(*rig.global, 4.5, 2.0, 0.3), nav::kInscribed);
+  EXPECT_EQ(rig.local->layer<nav::BumperLayer>()->activeMarks(0.3), 1u);
+  const auto events = rig.sup->takeEvents();
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_NE(events[0].find("the localiser's pose jumped 1.40 m, 0.00 rad"), std::string::npos)
+      << events[0];
+  // A turn alone of more than localisation_jump_angle is a jump too.
+  EXPECT_TRUE(rig.sup->watchLocalisation(poses(0.4, {2.5, 1.0, 1.2}, {1.0, 1.0, 0.0})));
+  // Off (<= 0): never.
+  nav::SupervisorParams off;
+  off.localisation_jump_distance = 0.0;
+  Rig quiet(roomMap(), off);
+  EXPECT_FALSE(quiet.sup->watchLocalisation(poses(0.0, {1.0, 1.0, 0.0}, {1.0, 1.0, 0.0})));
+  EXPECT_FALSE(quiet.sup->watchLocalisation(poses(0.1, {4.0, 3.0, 2.0}, {1.0, 1.0, 0.0})));
+}
+
+TEST(Supervisor, AJumpDuringAGoalPlansAgainFromTheNewPose) {
+  Rig rig(roomMap());
+  std::string why;
+  ASSERT_TRUE(rig.sup->setGoal({5.0, 1.0, 0.0}, 0.0, &why)) << why;
+  for (int i = 0; i < 5; ++i) {
+    rig.sup->watchLocalisation(poses(rig.t, rig.robot, rig.robot));
+    rig.step();
+  }
+  ASSERT_FALSE(rig.sup->plan().empty()) << rig.eventLog();
+  // The localiser now puts the robot 1 m further up the room (the robot itself did not move):
+  // the old plan starts where the robot is not.
+  const Pose2 relocalised{rig.robot.x, rig.robot.y + 1.0, rig.robot.yaw};
+  ASSERT_TRUE(rig.sup->watchLocalisation(poses(rig.t, relocalised, rig.robot)));
+  rig.robot = relocalised;  // from here on, the rig's map and odometry agree again
+  rig.step();
+  ASSERT_FALSE(rig.sup->plan().empty()) << rig.eventLog();
+  EXPECT_LT(std::hypot(rig.sup->plan().front().x - relocalised.x,
+                       rig.sup->plan().front().y - relocalised.y),
+            0.1)
+      << rig.eventLog();
+  EXPECT_NE(rig.eventLog().find("planning again"), std::string::npos) << rig.eventLog();
+  EXPECT_TRUE(rig.runUntilDone(120.0)) << rig.eventLog();
+  EXPECT_EQ(rig.sup->state(), nav::NavState::kSucceeded) << rig.eventLog();
+}
+
+// The CI run of 2026-12-22 (office, alternative robot, two trials at once on two cores):
+// straight at its goal at 0.45 m/s, the robot stopped 0.10 m past it. A base that lags its
+// commands, or cycles that come late (`hold`), brake at less than acc_lim_x: the controller
+// must slow down early enough for them. (With the approach bound of before, sqrt(a d), the
+// robot here stopped 0.16 m past the goal at hold 3.)
+TEST(Supervisor, ALaggingRobotDrivingStraightAtItsGoalStopsWithinTheTolerance) {
+  for (const double lag : {0.0, 0.5, 0.7}) {
+    for (const int hold : {1, 2, 3}) {
+      Rig rig(roomMap());
+      rig.lag = lag;
+      rig.hold = hold;
+      const Pose2 goal{2.7, 1.0, 0.0};
+      std::string why;
+      ASSERT_TRUE(rig.sup->setGoal(goal, 0.0, &why)) << why;
+      double top_speed = 0.0;
+      while (rig.t < 60.0 && rig.sup->active()) {
+        rig.step();
+        top_speed = std::max(top_speed, rig.vel.v);
+      }
+      EXPECT_EQ(rig.sup->state(), nav::NavState::kSucceeded) << "lag " << lag << "\n"
+                                                             << rig.eventLog();
+      EXPECT_GT(top_speed, 0.35) << "lag " << lag;  // it did come in fast
+      for (int i = 0; i < 30; ++i) rig.step();      // where it comes to rest
+      EXPECT_LT(std::hypot(rig.robot.x - goal.x, rig.robot.y - goal.y),
+                rig.sup->params().tolerance.xy_goal_tolerance)
+          << "lag " << lag << ": at (" << rig.robot.x << ", " << rig.robot.y << ")\n"
+          << rig.eventLog();
+    }
+  }
 }
