@@ -271,7 +271,8 @@ if(CATKIN_ENABLE_TESTING)
     test/unit/nav/test_control.cpp
     test/unit/nav/test_rpp.cpp
     test/unit/nav/test_supervisor.cpp
-    test/unit/nav/test_nav_params.cpp)
+    test/unit/nav/test_nav_params.cpp
+    test/unit/nav/test_radix_heap.cpp)
 
   catkin_add_gtest(test_conversions test/unit/ros/test_conversions.cpp
     test/unit/ros/test_frames.cpp)

@@ -49,14 +49,16 @@ void AStar(benchmark::State& state) {
   nav::inflate(c, nav::inscribedRadius(kRobot), {0.3, 10.0});
   nav::AStarPlanner astar;
   const Pose2 start{0.6, 0.6, 0.0}, goal{w * 0.05 - 0.6, h * 0.05 - 0.6, 0.0};
-  double length = 0.0;
+  double length = 0.0, cost = 0.0;
   for (auto _ : state) {
     const auto r = astar.plan(c, kRobot, start, goal);
     if (!r.ok) state.SkipWithError(r.reason.c_str());
     length = nav::pathLength(r.path);
+    cost = r.cost;
     benchmark::DoNotOptimize(r.cost);
   }
   state.counters["length_m"] = length;
+  state.counters["cost"] = cost;  // the search's, before smoothing: the same for any optimal one
 }
 BENCHMARK(AStar)->Arg(400)->Arg(1600)->Unit(benchmark::kMillisecond);
 

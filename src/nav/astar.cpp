@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <queue>
 
 namespace whereami::nav {
 
@@ -52,17 +51,15 @@ std::vector<int> AStarPlanner::search(const Costmap& costmap, int start, int goa
                                       const CancelChecker& cancel) const {
   const int w = costmap.width(), h = costmap.height();
   const std::size_t n = static_cast<std::size_t>(w) * h;
-  if (g_.size() != n) {
-    g_.assign(n, 0.0f);
-    parent_.assign(n, -1);
-    visited_.assign(n, 0);
+  if (nodes_.size() != n) {
+    nodes_.assign(n, Node{0.0f, -1, 0, 0});
     generation_ = 0;
   }
   if (++generation_ == 0) {
-    std::fill(visited_.begin(), visited_.end(), 0);
-    std::fill(closed_.begin(), closed_.end(), 0);
+    for (Node& node : nodes_) node.visited = node.closed = 0;
     generation_ = 1;
   }
+  Node* const nodes = nodes_.data();
   const auto& cells = costmap.cells();
   const int sx = start % w, sy = start / w, gx = goal % w, gy = goal / w;
   const double escape2 = escape_cells * escape_cells;
@@ -90,13 +87,20 @@ std::vector<int> AStarPlanner::search(const Costmap& costmap, int start, int goa
             diag_extra * static_cast<float>(std::min(dx, dy))) *
            neutral;
   };
-  using Entry = std::pair<float, int>;  // (f, cell)
-  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
-  if (closed_.size() != n) closed_.assign(n, 0);
-  g_[start] = 0.0f;
-  parent_[start] = -1;
-  visited_[start] = generation_;
-  open.emplace(heuristic(sx, sy), start);
+  // The open list: a radix heap on f quantised to a thousandth of neutral_cost. A* with a
+  // consistent heuristic pops f in non-decreasing order, all a radix heap needs; it was a
+  // binary heap, whose sifts were half of the search on a large map. The quantum bounds how far
+  // from optimal the path can be: less than one, absolute (the costs themselves stay float).
+  const double key_scale = 1000.0 / params_.neutral_cost;
+  util::RadixHeap<int>& open = open_;
+  open.clear();
+  auto push = [&](float f, int cell) {
+    open.push(static_cast<std::uint64_t>(f * key_scale), cell);
+  };
+  nodes[start].g = 0.0f;
+  nodes[start].parent = -1;
+  nodes[start].visited = generation_;
+  push(heuristic(sx, sy), start);
   constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
   constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
   const float diag = static_cast<float>(std::sqrt(2.0));
@@ -104,18 +108,18 @@ std::vector<int> AStarPlanner::search(const Costmap& costmap, int start, int goa
   std::size_t expanded = 0;
   bool found = false;
   while (!open.empty()) {
-    const int cur = open.top().second;
-    open.pop();
+    const int cur = open.pop().second;
     if (cur == goal) {
       found = true;
       break;
     }
     // Expanded already (a stale entry: the heuristic is consistent, the first was optimal).
-    if (closed_[cur] == generation_) continue;
-    closed_[cur] = generation_;
+    Node& here = nodes[cur];
+    if (here.closed == generation_) continue;
+    here.closed = generation_;
     if (cancel && (expanded++ & 4095) == 0 && cancel()) return {};
     const int x = cur % w, y = cur / w;
-    const float gc = g_[cur];
+    const float gc = here.g;
     for (int k = 0; k < 8; ++k) {
       const int nx = x + kDx[k], ny = y + kDy[k];
       if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
@@ -129,18 +133,19 @@ std::vector<int> AStarPlanner::search(const Costmap& costmap, int start, int goa
         }
       }
       const float ng = gc + kLen[k] * wt;
-      if (visited_[nb] == generation_ && ng >= g_[nb]) continue;
-      visited_[nb] = generation_;
-      g_[nb] = ng;
-      parent_[nb] = cur;
-      open.emplace(ng + heuristic(nx, ny), nb);
+      Node& there = nodes[nb];
+      if (there.visited == generation_ && ng >= there.g) continue;
+      there.visited = generation_;
+      there.g = ng;
+      there.parent = cur;
+      push(ng + heuristic(nx, ny), nb);
     }
   }
   if (!found) return {};
   std::vector<int> path;
-  for (int c = goal; c != -1; c = parent_[c]) path.push_back(c);
+  for (int c = goal; c != -1; c = nodes[c].parent) path.push_back(c);
   std::reverse(path.begin(), path.end());
-  if (cost) *cost = g_[goal];
+  if (cost) *cost = nodes[goal].g;
   return path;
 }
 

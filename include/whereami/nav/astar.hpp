@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "whereami/nav/planner.hpp"
+#include "whereami/util/radix_heap.hpp"
 
 namespace whereami::nav {
 
@@ -54,11 +55,17 @@ class AStarPlanner : public GlobalPlanner {
   AStarParams params_;
   int narrow_from_ = 256;  ///< never, until plan() sets it from the footprint
   // Search buffers, kept between calls (a plan allocates nothing once warmed up).
-  mutable std::vector<float> g_;
-  mutable std::vector<int> parent_;
-  mutable std::vector<std::uint32_t> visited_;  ///< generation stamp per cell: reached
-  mutable std::vector<std::uint32_t> closed_;   ///< generation stamp per cell: expanded
+  // One record per cell, so a neighbour's state is one cache line away, not four (on a
+  // 1600 x 1200 grid the search is bound by those misses).
+  struct Node {
+    float g;
+    int parent;
+    std::uint32_t visited;  ///< generation stamp: reached
+    std::uint32_t closed;   ///< generation stamp: expanded
+  };
+  mutable std::vector<Node> nodes_;
   mutable std::uint32_t generation_ = 0;
+  mutable util::RadixHeap<int> open_;  ///< the open list (cells), kept between calls
 };
 
 }  // namespace whereami::nav

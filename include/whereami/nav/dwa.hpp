@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "whereami/nav/controller.hpp"
+#include "whereami/util/radix_heap.hpp"
 
 namespace whereami::nav {
 
@@ -57,6 +58,7 @@ class DwaController : public LocalController {
 
   DwaParams params_;
   std::vector<float> path_dist_, goal_dist_;
+  mutable util::RadixHeap<int> open_;  ///< distanceGrid's, kept between cycles
 };
 
 }  // namespace whereami::nav
