@@ -10,6 +10,7 @@
   <arg name="seed" default="1"/>
   <arg name="out"/>                         <!-- folder: samples.csv, goals.csv, events.log -->
   <arg name="sample_period" default="60"/>  <!-- wall s between samples -->
+  <arg name="bag" default=""/>              <!-- a rosbag of what replay needs (none: "") -->
 
   <include file="$(find whereami)/launch/robot.launch.xml">
     <arg name="robot" value="$(arg robot)"/>
@@ -20,6 +21,9 @@
     <arg name="seed" value="$(arg seed)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
   </include>
+
+  <node if="$(eval bag != '')" pkg="rosbag" type="record" name="record"
+        args="-O $(arg bag) --lz4 /scan /tf /tf_static /odom /ground_truth"/>
 
   <node pkg="whereami" type="soak_node.py" name="soak" required="true" output="screen">
     <param name="hours" value="$(arg hours)"/>

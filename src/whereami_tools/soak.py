@@ -225,6 +225,9 @@ def parse_args(argv):
     ap.add_argument("--warmup-minutes", type=float, default=None,
                     help="RSS growth is judged after this (default: 10, or a sixth of the run)")
     ap.add_argument("--out", default=None, help="folder for the results (default ./out/soak)")
+    ap.add_argument("--bag", action="store_true",
+                    help="also record OUT/soak.bag: the laser, tf, odometry and ground truth "
+                         "(what `replay` plays into a localiser)")
     a = ap.parse_args(argv)
     if not (a.hours > 0.0 and math.isfinite(a.hours)):
         raise SoakError("--hours must be a positive number of hours")
@@ -249,7 +252,7 @@ def main(argv=None, root=None):
             os.remove(probe)
         except OSError as e:
             raise SoakError("%s: cannot write there (%s)" % (out, e.strerror or e))
-        for name in ("samples.csv", "goals.csv", "events.log", "summary.md"):
+        for name in ("samples.csv", "goals.csv", "events.log", "summary.md", "soak.bag"):
             if os.path.exists(os.path.join(out, name)):
                 os.remove(os.path.join(out, name))
         period = a.sample_period or min(60.0, max(2.0, a.hours * 60.0))
@@ -269,6 +272,8 @@ def main(argv=None, root=None):
                "robot:=%s" % a.robot, "world:=%s" % world, "hours:=%r" % a.hours,
                "real_time_factor:=%r" % a.real_time_factor, "seed:=%d" % a.seed,
                "out:=%s" % out, "sample_period:=%r" % period]
+        if a.bag:
+            cmd.append("bag:=%s" % os.path.join(out, "soak.bag"))
         print("soak: %s robot in the %s, %.2f h at %.1fx real time, sampled every %.0f s; "
               "results in %s" % (a.robot, cfg["world_name"], a.hours, a.real_time_factor, period,
                                  out), flush=True)

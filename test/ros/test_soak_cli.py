@@ -1,7 +1,8 @@
 """`scripts/soak.py` (scripts/whereami soak) end to end, briefly: 72 s of wall time in the
 office, the whole stack up, the watch sampling and sending goals. The files are written with
 their columns, the soak ran its time, nothing crashed or hung, a goal was reached and both
-localisers were scored (a run this short cannot judge memory growth: docs/soak.md). Bad
+localisers were scored (a run this short cannot judge memory growth: docs/soak.md); with
+--bag, the recording holds the laser, tf and ground truth, stamped across the run. Bad
 arguments are refused with exit 2 and one line."""
 import csv
 import os
@@ -28,7 +29,7 @@ def soak(*args):
 class SoakCli(unittest.TestCase):
     def test_a_short_soak_records_and_judges(self):
         with kept_dir() as out:
-            rc, text, err = soak("--hours", "0.02", "--out", out, "--seed", "3")
+            rc, text, err = soak("--hours", "0.02", "--out", out, "--seed", "3", "--bag")
             self.assertIn(rc, (0, 1), err + text)
             with open(os.path.join(out, "samples.csv")) as f:
                 rows = list(csv.DictReader(f))
@@ -49,6 +50,13 @@ class SoakCli(unittest.TestCase):
             for line in ("| ran the hours asked | pass |", "| no crash | pass |",
                          "| no hang | pass |"):
                 self.assertIn(line, summary)
+            import rosbag
+            with rosbag.Bag(os.path.join(out, "soak.bag")) as bag:
+                topics = bag.get_type_and_topic_info().topics
+                for topic in ("/scan", "/tf", "/tf_static", "/odom", "/ground_truth"):
+                    self.assertIn(topic, topics)
+                self.assertGreater(topics["/scan"].message_count, 500, "10 Hz for 100 s of sim")
+                self.assertGreater(bag.get_end_time() - bag.get_start_time(), 100.0)
 
     def test_bad_arguments_exit_2_with_one_line(self):
         for args, words in ((["--hours", "0"], "--hours must be a positive"),
