@@ -9,7 +9,7 @@
 // The caller turns its (float) costs into keys by scaling: the order within one key is the
 // reverse of pushing (the most recently pushed first), so a search stays within one quantum of
 // optimal. A key below the last popped (rounding) is taken as equal to it: popped next.
-// Buckets keep their memory between searches (clear()).
+// Buckets keep their memory between searches, up to a bound (clear()).
 #pragma once
 
 #include <algorithm>
@@ -24,10 +24,26 @@ namespace whereami::util {
 template <typename T>
 class RadixHeap {
  public:
+  /// Empty, for the next search. A bucket keeps its memory unless it grew past kRetain
+  /// entries: 65 buckets each keeping the most it ever held could keep many times the largest
+  /// open list, a process's memory creeping up search after search.
   void clear() {
-    for (auto& b : buckets_) b.clear();
+    for (auto& b : buckets_) {
+      if (b.capacity() > kRetain) {
+        std::vector<std::pair<std::uint64_t, T>>().swap(b);
+      } else {
+        b.clear();
+      }
+    }
     last_ = 0;
     size_ = 0;
+  }
+  static constexpr std::size_t kRetain = 4096;
+  /// Entries the buckets have room for (their memory).
+  std::size_t capacity() const {
+    std::size_t n = 0;
+    for (const auto& b : buckets_) n += b.capacity();
+    return n;
   }
   bool empty() const { return size_ == 0; }
   std::size_t size() const { return size_; }

@@ -1,6 +1,7 @@
 // util::RadixHeap, the open list of A* and of DWA's distance grids: against std::sort on seeded
 // random monotone workloads (each push at or above the last popped key, as Dijkstra's), ties
-// last-pushed first, a key below the last popped taken as equal to it, reuse after clear().
+// last-pushed first, a key below the last popped taken as equal to it, reuse after clear(),
+// and the memory clear() keeps bounded.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -62,4 +63,15 @@ TEST(RadixHeap, TiesComeLastPushedFirstAndALowKeyIsTakenAsTheLastPopped) {
   heap.clear();  // a new search starts again from key 0
   heap.push(1, 'e');
   EXPECT_EQ(heap.pop().first, 1u);
+}
+
+TEST(RadixHeap, ClearKeepsABoundedAmountOfMemory) {
+  RadixHeap<int> heap;
+  std::mt19937_64 rng(7);
+  for (int round = 0; round < 3; ++round) {
+    for (int i = 0; i < 1000000; ++i) heap.push(rng() % (1ull << 30), i);
+    for (int i = 0; i < 100000; ++i) heap.pop();
+    heap.clear();
+    EXPECT_LE(heap.capacity(), 65 * RadixHeap<int>::kRetain) << "round " << round;
+  }
 }
