@@ -66,21 +66,21 @@ void DwaController::distanceGrid(const Costmap& costmap, const std::vector<int>&
   // Dijkstra on a radix heap (util/radix_heap.hpp), keys in thousandths of a cell: within
   // that of the exact distances, in half the time of a binary heap (this grid was half of a
   // control cycle).
-  util::RadixHeap<int>& open = open_;
+  util::RadixHeap<Reached>& open = open_;
   open.clear();
   const float res = static_cast<float>(costmap.resolution());
   const double key_scale = 1000.0 / res;
   for (int s : seeds) {
     d[s] = 0.0f;
-    open.push(0, s);
+    open.push(0, {s, 0.0f});
   }
   const float diag = res * std::sqrt(2.0f);
   const auto& cells = costmap.cells();
   while (!open.empty()) {
-    // A cell pushed again after a shorter way was found pops again: its neighbours then gain
-    // nothing (cheaper than telling its entries apart).
-    const int c = open.pop().second;
+    const Reached r = open.pop().second;
+    const int c = r.cell;
     const float dc = d[c];
+    if (r.distance > dc) continue;  // a stale entry: a shorter way was found after it
     const int x = c % w, y = c / w;
     for (int dy = -1; dy <= 1; ++dy) {
       for (int dx = -1; dx <= 1; ++dx) {
@@ -92,7 +92,7 @@ void DwaController::distanceGrid(const Costmap& costmap, const std::vector<int>&
         const float nd = dc + (dx && dy ? diag : res);
         if (nd < d[n]) {
           d[n] = nd;
-          open.push(static_cast<std::uint64_t>(nd * key_scale), n);
+          open.push(static_cast<std::uint64_t>(nd * key_scale), {n, nd});
         }
       }
     }

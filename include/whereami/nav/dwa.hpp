@@ -58,7 +58,11 @@ class DwaController : public LocalController {
 
   DwaParams params_;
   std::vector<float> path_dist_, goal_dist_;
-  mutable util::RadixHeap<int> open_;  ///< distanceGrid's, kept between cycles
+  struct Reached {
+    int cell;
+    float distance;  ///< when it was pushed (a later, shorter one makes this entry stale)
+  };
+  mutable util::RadixHeap<Reached> open_;  ///< distanceGrid's, kept between cycles
 };
 
 }  // namespace whereami::nav
