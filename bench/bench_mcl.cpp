@@ -7,6 +7,9 @@
 //    the particle count: the counter per_beam (seconds per particle-beam, e.g. "2n" = 2 ns)
 //    must not grow at 100,000.
 //  - LikelihoodFieldProb/...: the same for likelihood_field_prob (no beam skipping).
+//  - SensorUpdateOffice/<model>/5000/<global>: the same on the office map, whose field is 4.5
+//    times the arena's (the MCL node's profile on a recorded office run is docs/mcl.md's);
+//    LikelihoodFieldProbSkip with beam skipping, as the node runs while it tracks.
 //  - Beam/5000/<global>: the beam model (ray casts through the distance field), per_beam too.
 //  - SystematicResample/<particles>, KldSampleCount/<particles>/<global>: resampling a set
 //    weighted by the likelihood-field model (KLD max_particles = the set's size).
@@ -29,11 +32,11 @@
 
 #include "whereami/map/map_loader.hpp"
 #include "whereami/map/occupancy_grid.hpp"
+#include "whereami/mcl/clustering.hpp"
 #include "whereami/mcl/kld.hpp"
 #include "whereami/mcl/likelihood_map.hpp"
 #include "whereami/mcl/mcl.hpp"
 #include "whereami/mcl/motion_model.hpp"
-#include "whereami/mcl/clustering.hpp"
 #include "whereami/mcl/particle_set.hpp"
 #include "whereami/mcl/random.hpp"
 #include "whereami/mcl/resampling.hpp"
@@ -52,9 +55,11 @@ constexpr int kMaxBeams = 60;
 
 std::string source(const std::string& rel) { return std::string(WHEREAMI_SOURCE_DIR) + "/" + rel; }
 
-// The arena, its likelihood map, a free pose with clearance and the scan taken there; built once.
+// A map (the arena, or the office), its likelihood map, a free pose with clearance and the scan
+// taken there; built once.
 struct Arena {
-  Arena() : grid(whereami::map::loadMap(source("maps/arena.yaml"))), map(grid) {
+  explicit Arena(const std::string& map_file)
+      : grid(whereami::map::loadMap(source(map_file))), map(grid) {
     Rng rng(7);
     do {
       pose = map.sampleFreePose(rng);
@@ -77,13 +82,19 @@ struct Arena {
 };
 
 const Arena& arena() {
-  static const Arena a;
+  static const Arena a("maps/arena.yaml");
+  return a;
+}
+
+// The office (maps/office.yaml, 4.5 times the arena's cells): a building-sized map, whose
+// likelihood field no longer fits the cache as the arena's does.
+const Arena& office() {
+  static const Arena a("maps/office.yaml");
   return a;
 }
 
 // `n` particles, uniformly weighted, around the scan's pose or over all free space.
-ParticleSet spread(std::size_t n, bool global, std::uint64_t seed) {
-  const Arena& a = arena();
+ParticleSet spread(std::size_t n, bool global, std::uint64_t seed, const Arena& a = arena()) {
   Rng rng(seed);
   ParticleSet set;
   set.resize(n);
@@ -112,19 +123,24 @@ ParticleSet weighted(std::size_t n, bool global, std::uint64_t seed) {
   return set;
 }
 
-void SensorUpdate(benchmark::State& state, LaserModelType type) {
+// skip: beam skipping on and the set converged, as the node runs while tracking (config/mcl.yaml:
+// do_beamskip, beam_skip_distance 0.25 m), with the all-beam likelihood the filter asks for.
+void SensorUpdateOn(benchmark::State& state, LaserModelType type, const Arena& a,
+                    bool skip = false) {
   const auto n = static_cast<std::size_t>(state.range(0));
   const bool global = state.range(1) != 0;
-  const Arena& a = arena();
-  const ParticleSet set = spread(n, global, 11);
+  const ParticleSet set = spread(n, global, 11, a);
   LaserModelParams lp;
   lp.type = type;
+  lp.do_beamskip = skip;
+  lp.beam_skip_distance = 0.25;
   SensorModel model(lp, &a.map);
-  std::vector<double> likelihood, mean_pz;
+  std::vector<double> likelihood, mean_pz, all_beams;
+  std::vector<double>* all = skip ? &all_beams : nullptr;
   bool log_domain = false;
-  model.evaluate(a.scan, set, false, &likelihood, &log_domain, &mean_pz);  // builds the tables
+  model.evaluate(a.scan, set, skip, &likelihood, &log_domain, &mean_pz, all);  // the tables
   for (auto _ : state) {
-    model.evaluate(a.scan, set, false, &likelihood, &log_domain, &mean_pz);
+    model.evaluate(a.scan, set, skip, &likelihood, &log_domain, &mean_pz, all);
     benchmark::DoNotOptimize(likelihood.data());
     benchmark::DoNotOptimize(mean_pz.data());
     benchmark::ClobberMemory();
@@ -132,10 +148,18 @@ void SensorUpdate(benchmark::State& state, LaserModelType type) {
   const double beams = static_cast<double>(a.scan.range.size());
   state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(n));
   state.counters["beams"] = beams;
+  if (skip) state.counters["skipped"] = static_cast<double>(model.lastSkippedBeams());
   state.counters["per_beam"] = benchmark::Counter(
       static_cast<double>(n) * beams,
       benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
+void SensorUpdate(benchmark::State& state, LaserModelType type) {
+  SensorUpdateOn(state, type, arena());
+}
+void SensorUpdateOffice(benchmark::State& state, LaserModelType type, bool skip) {
+  SensorUpdateOn(state, type, office(), skip);
+}
+
 BENCHMARK_CAPTURE(SensorUpdate, LikelihoodField, LaserModelType::kLikelihoodField)
     ->ArgNames({"particles", "global"})
     ->ArgsProduct({{5000, 100000}, {0, 1}})
@@ -148,6 +172,21 @@ BENCHMARK_CAPTURE(SensorUpdate, Beam, LaserModelType::kBeam)
     ->ArgNames({"particles", "global"})
     ->ArgsProduct({{5000}, {0, 1}})
     ->Unit(benchmark::kMillisecond);
+
+BENCHMARK_CAPTURE(SensorUpdateOffice, LikelihoodField, LaserModelType::kLikelihoodField, false)
+    ->ArgNames({"particles", "global"})
+    ->ArgsProduct({{5000}, {0, 1}})
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(SensorUpdateOffice, LikelihoodFieldProb, LaserModelType::kLikelihoodFieldProb,
+                  false)
+    ->ArgNames({"particles", "global"})
+    ->ArgsProduct({{5000}, {0, 1}})
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(SensorUpdateOffice, LikelihoodFieldProbSkip, LaserModelType::kLikelihoodFieldProb,
+                  true)
+    ->ArgNames({"particles", "global"})
+    ->ArgsProduct({{5000}, {0}})
+    ->Unit(benchmark::kMicrosecond);
 
 // The same on a thread pool: wall time (the workers' CPU is not the caller's), 1 and 2 threads.
 void SensorUpdateThreads(benchmark::State& state, LaserModelType type) {

@@ -33,8 +33,10 @@ std::vector<Cluster> statistics(const ParticleSet& set, const std::vector<std::s
     s.w += w;
     s.wx += w * set.x[i];
     s.wy += w * set.y[i];
-    s.wc += w * std::cos(set.yaw[i]);
-    s.ws += w * std::sin(set.yaw[i]);
+    double sin_yaw, cos_yaw;
+    geometry::sinCos(set.yaw[i], &sin_yaw, &cos_yaw);
+    s.wc += w * cos_yaw;
+    s.ws += w * sin_yaw;
     ++s.n;
   }
   std::vector<Cluster> out(clusters);
@@ -66,8 +68,9 @@ std::vector<Cluster> clusterParticles(const ParticleSet& set, const BinSize& siz
   if (set.empty()) return {};
   bins->reset(std::min<std::size_t>(set.size(), 1u << 16));
   std::vector<std::size_t> bin_of(set.size());
+  const BinKeyer key(size);
   for (std::size_t i = 0; i < set.size(); ++i) {
-    bin_of[i] = bins->id(binKey(set.x[i], set.y[i], set.yaw[i], size));
+    bin_of[i] = bins->id(key(set.x[i], set.y[i], set.yaw[i]));
   }
   const std::size_t nb = bins->size();
   std::vector<std::size_t> parent(nb);

@@ -59,7 +59,14 @@ std::uint64_t pack(std::int64_t ix, std::int64_t iy, std::int64_t iyaw) {
 }  // namespace
 
 std::uint64_t binKey(double x, double y, double yaw, const BinSize& size) {
-  const int ny = yawBins(size);
+  return BinKeyer(size)(x, y, yaw);
+}
+
+BinKeyer::BinKeyer(const BinSize& size) : size_(size), yaw_bins_(yawBins(size)) {}
+
+std::uint64_t BinKeyer::operator()(double x, double y, double yaw) const {
+  const BinSize& size = size_;
+  const int ny = yaw_bins_;
   // Yaw bins partition the full turn, so a hypothesis facing west is one bin, not two.
   double a = yaw + M_PI;
   if (!(a >= 0.0 && a < 2.0 * M_PI)) {  // in range, fmod would give a itself: the same bits

@@ -47,6 +47,12 @@ std::size_t kldSampleCount(const ParticleSet& set, const KldParams& params, Rng&
     return lo;
   }
   const double z = kldQuantile(params.z);
+  if (lo == hi && !occupied) {
+    // A fixed count (min_particles = max_particles): the count is known without the bins.
+    // The draw the comb would take is still taken, so the filter's random numbers are the same.
+    uniform(rng, 0.0, 1.0);
+    return lo;
+  }
   std::vector<double> cdf(set.size());
   double sum = 0.0;
   for (std::size_t i = 0; i < set.size(); ++i) cdf[i] = (sum += set.weight[i]);
@@ -76,13 +82,14 @@ std::size_t kldSampleCount(const ParticleSet& set, const KldParams& params, Rng&
     const auto it = std::lower_bound(cdf.begin(), cdf.end(), tooth_u(tooth));
     return std::min(static_cast<std::size_t>(it - cdf.begin()), set.size() - 1);
   };
+  const BinKeyer key(params.bins);
   std::size_t count = 0, k_cached = 0;
   double needed = 0.0;
   for (std::size_t m = 0; m < (std::size_t{1} << bits) && count < hi; ++m) {
     const std::size_t tooth = reverseBits(m, bits);
     if (tooth >= hi) continue;
     const std::size_t i = particle_under(tooth);
-    bins->insert(binKey(set.x[i], set.y[i], set.yaw[i], params.bins));
+    bins->insert(key(set.x[i], set.y[i], set.yaw[i]));
     ++count;
     if (bins->size() != k_cached) {
       k_cached = bins->size();
@@ -96,8 +103,8 @@ std::size_t kldSampleCount(const ParticleSet& set, const KldParams& params, Rng&
 
 std::size_t countBins(const ParticleSet& set, const BinSize& size, BinSet* bins) {
   bins->reset(set.size());
-  for (std::size_t i = 0; i < set.size(); ++i)
-    bins->insert(binKey(set.x[i], set.y[i], set.yaw[i], size));
+  const BinKeyer key(size);
+  for (std::size_t i = 0; i < set.size(); ++i) bins->insert(key(set.x[i], set.y[i], set.yaw[i]));
   return bins->size();
 }
 

@@ -18,6 +18,18 @@ inline double normalizeAngle(double a) {
   return a - M_PI;
 }
 
+/// sin a and cos a in one call (glibc's sincos: the same bits as sin and cos, at the cost of
+/// about one of them). The compiler fuses the two calls itself only where it can prove nothing
+/// between them matters.
+inline void sinCos(double a, double* s, double* c) {
+#if defined(__GLIBC__)
+  ::sincos(a, s, c);
+#else
+  *s = std::sin(a);
+  *c = std::cos(a);
+#endif
+}
+
 struct Pose2 {
   double x = 0.0;    ///< m
   double y = 0.0;    ///< m

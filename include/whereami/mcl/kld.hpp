@@ -34,6 +34,16 @@ struct BinSize {
   double yaw = 10.0 * M_PI / 180.0;  ///< rad
 };
 std::uint64_t binKey(double x, double y, double yaw, const BinSize& size);
+/// binKey for many poses of one bin size: the number of yaw bins worked out once, not per pose.
+class BinKeyer {
+ public:
+  explicit BinKeyer(const BinSize& size);
+  std::uint64_t operator()(double x, double y, double yaw) const;
+
+ private:
+  BinSize size_;
+  int yaw_bins_;
+};
 /// The key of the bin offset by (dx, dy, dyaw) bins from `key` (yaw wraps round).
 std::uint64_t neighbourKey(std::uint64_t key, int dx, int dy, int dyaw, const BinSize& size);
 

@@ -26,7 +26,8 @@ struct KldParams {
 };
 
 /// How many particles resampling `set` needs under KLD sampling, in [min, max]. `bins` is
-/// working storage. `occupied` (optional) receives the number of bins the count filled.
+/// working storage. `occupied` (optional) receives the number of bins the count filled; without
+/// it, a set of fixed size (min == max) is not counted at all.
 std::size_t kldSampleCount(const ParticleSet& set, const KldParams& params, Rng& rng, BinSet* bins,
                            std::size_t* occupied = nullptr);
 

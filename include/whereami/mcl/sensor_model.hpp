@@ -22,6 +22,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -131,13 +132,13 @@ class SensorModel {
   void evaluateFieldProb(const PlanarScan& scan, const ParticleSet& particles, bool converged,
                          std::vector<double>* all_beams, std::vector<double>* out,
                          std::vector<double>* mean_pz) const;
-  /// Per-cell tables of the likelihood-field terms (pz^3 and log pz), rebuilt when the map,
-  /// the parameters or the scan's range_max change.
+  /// The likelihood-field terms (pz^3 and log pz) of every distance the map holds, and each
+  /// cell's index into them; rebuilt when the map, the parameters or the scan's range_max
+  /// change.
   void refreshTables(double range_max) const;
   /// body(begin, end) over the particles [0, n) in blocks of kBlock, on the pool if there is
   /// one. A block's outputs are its own; sums across blocks are taken in block order.
-  void forEachBlock(std::size_t n,
-                    const std::function<void(std::size_t, std::size_t)>& body) const;
+  void forEachBlock(std::size_t n, const std::function<void(std::size_t, std::size_t)>& body) const;
   void evaluateBeam(const PlanarScan& scan, const ParticleSet& particles, std::vector<double>* out,
                     std::vector<double>* mean_pz) const;
 
@@ -147,16 +148,25 @@ class SensorModel {
   mutable const LikelihoodMap* table_map_ = nullptr;
   mutable double table_range_max_ = -1.0;
   mutable bool tables_stale_ = true;
-  /// A cell's likelihood-field terms, side by side: one cache line per beam end point.
+  /// The likelihood-field terms of one distance, side by side: one load per beam end point.
   struct CellTerms {
     float log_pz;  ///< log pz (likelihood_field_prob)
     float pz;      ///< pz (the agreement score)
     float cube;    ///< pz^3 (likelihood_field)
     float dist;    ///< m to the nearest obstacle (beam skipping)
   };
-  /// One per cell, and the last for an end point off the grid.
+  /// The terms of each distinct distance up to max(likelihood_max_dist, beam_skip_distance),
+  /// and first the terms of every distance beyond it (and of an end point off the grid). The
+  /// distance transform's values are few (a cell's distance is sqrt(i^2 + j^2) cells, less
+  /// half a cell), so this table is a few kilobytes and stays in the L1 cache.
   mutable std::vector<CellTerms> terms_;
-  mutable std::vector<float> scratch_;  ///< per (particle, beam) log pz for beam skipping
+  /// Each cell's index into terms_, in rows padded to a power of two, and one more entry (0)
+  /// for an end point off the grid: two bytes a cell (four when the table has more than 65,536
+  /// entries), so that the cells a scan's end points fall on stay in the L2 cache of a
+  /// building-sized map too.
+  mutable std::vector<std::uint16_t> term_of_cell16_;
+  mutable int term_shift_ = 0;  ///< cell (cx, cy)'s entry is (cy << term_shift_) + cx
+  mutable std::vector<std::uint32_t> term_of_cell32_;
   util::ThreadPool* pool_ = nullptr;
 };
 

@@ -144,6 +144,21 @@ TEST(KldSampleCount, IsClampedToMinAndMax) {
   EXPECT_EQ(occupied, 0u);
 }
 
+TEST(KldSampleCount, AFixedCountSkipsTheBinsButDrawsTheSameRandomNumbers) {
+  // min_particles = max_particles: the count is that, with or without filling the bins, and
+  // the filter's random numbers go on as if the bins had been filled.
+  KldParams p;
+  p.min_particles = p.max_particles = 800;
+  const ParticleSet set = oneParticlePerBin(300, p.bins);
+  BinSet bins;
+  Rng skipped(8), counted(8);
+  std::size_t occupied = 0;
+  EXPECT_EQ(kldSampleCount(set, p, skipped, &bins), 800u);
+  EXPECT_EQ(kldSampleCount(set, p, counted, &bins, &occupied), 800u);
+  EXPECT_EQ(occupied, 300u);
+  EXPECT_EQ(skipped(), counted());
+}
+
 TEST(KldSampleCount, CountsWeightNotParticles) {
   // 500 particles in 500 bins, but all the weight on the last one: one bin is occupied.
   KldParams p;

@@ -119,6 +119,34 @@ TEST(LikelihoodField, WeightIsOnePlusTheSumOfCubedBeamProbabilities) {
             1.0);
 }
 
+TEST(LikelihoodField, AMapOfMoreDistinctDistancesThanTwoBytesIndexScoresEachCellByItsOwn) {
+  // One occupied cell in the corner of 800 x 800 cells and a cap of 60 m: the distances
+  // sqrt(i^2 + j^2) cells (less half a cell) take far more than 65,536 values, so the model
+  // indexes its table with four bytes a cell. Each end point still scores its own distance.
+  OccupancyGrid g(800, 800, kRes, Pose2{}, OccupancyGrid::kFree);
+  g.at(0, 0) = OccupancyGrid::kOccupied;
+  const LikelihoodMap map(g);
+  auto params = fieldParams(LaserModelType::kLikelihoodField);
+  params.likelihood_max_dist = 60.0;
+  params.sigma_hit = 20.0;
+  const SensorModel model(params, &map);
+  bool log_domain;
+  const int cells[][2] = {{0, 0}, {1, 0}, {3, 4}, {517, 311}, {798, 799}, {799, 799}};
+  for (const auto& c : cells) {
+    // A particle at the cell's centre and one 0.5 m beam back to it from 0.5 m behind.
+    const Pose2 p{(c[0] + 0.5) * kRes - 0.5, (c[1] + 0.5) * kRes, 0.0};
+    const auto w = evaluate(model, makeScan({0.5}, {0.0}), particlesAt({p}), false, &log_domain);
+    const double pz = fieldPz(params, map.obstacleDistance(c[0], c[1]), 10.0);
+    EXPECT_NEAR(w[0] - 1.0, pz * pz * pz, 1e-6 * pz * pz * pz) << c[0] << ", " << c[1];
+  }
+  // Two neighbouring cells of different distances score differently (no shared entry).
+  const auto near = evaluate(model, makeScan({0.5}, {0.0}),
+                             particlesAt({{(517.5) * kRes - 0.5, 311.5 * kRes, 0.0},
+                                          {(518.5) * kRes - 0.5, 311.5 * kRes, 0.0}}),
+                             false, &log_domain);
+  EXPECT_NE(near[0], near[1]);
+}
+
 TEST(LikelihoodField, LaserOffsetAndParticleYawPlaceTheEndPoints) {
   const LikelihoodMap map(oneWallGrid());
   const auto params = fieldParams(LaserModelType::kLikelihoodField);
@@ -313,6 +341,24 @@ TEST(BeamSkipping, TheAllBeamLikelihoodIsTheUnskippedOne) {
   // Nothing skipped: the all-beam likelihood is the likelihood.
   model.evaluate(f.scan, f.set, false, &unskipped_w, &log_domain, nullptr, &all);
   EXPECT_EQ(all, unskipped_w);
+}
+
+TEST(BeamSkipping, ADistanceBeyondTheLikelihoodCapStillCountsAgainstTheSkipDistance) {
+  // The model scores every distance beyond likelihood_max_dist alike, but beam skipping
+  // compares the distance itself: with a cap of 0.3 m, beam B's 1.475 m at P1 is within a
+  // skip distance of 1.6 m (kept: all 10 particles explain it) and beyond one of 1.4 m.
+  SkipFixture f;
+  f.params.likelihood_max_dist = 0.3;
+  f.params.beam_skip_distance = 1.6;
+  bool log_domain;
+  const SensorModel keep(f.params, &f.map);
+  evaluate(keep, f.scan, f.set, true, &log_domain);
+  EXPECT_EQ(keep.lastSkippedBeams(), 0u);
+  f.params.beam_skip_distance = 1.4;
+  const SensorModel skip(f.params, &f.map);
+  const auto w = evaluate(skip, f.scan, f.set, true, &log_domain);
+  EXPECT_EQ(skip.lastSkippedBeams(), 1u);
+  for (int i = 0; i < 8; ++i) EXPECT_NEAR(w[i], f.logPz(wallDistance(80)), 1e-5);  // A only
 }
 
 TEST(BeamSkipping, AllBeamsAreKeptWhenTooManyWouldBeSkipped) {
