@@ -135,11 +135,12 @@ ControlResult DwaController::computeVelocity(const ControlInput& in) {
   // Off the plan: the straight distance to its nearest cell (an exact distance transform);
   // to the local goal: along free cells, so a rollout is not drawn through a wall.
   {
-    std::vector<std::uint8_t> on_path(cm.cells().size(), 0);
-    for (int c : path_cells) on_path[static_cast<std::size_t>(c)] = 1;
-    path_dist_ = map::distanceTo(cm.width(), cm.height(), on_path);
+    on_path_.assign(cm.cells().size(), 0);
+    for (int c : path_cells) on_path_[static_cast<std::size_t>(c)] = 1;
+    const std::vector<float>& cells = path_transform_.compute(cm.width(), cm.height(), on_path_);
     const float res = static_cast<float>(cm.resolution());
-    for (float& d : path_dist_) d *= res;
+    path_dist_.resize(cells.size());
+    for (std::size_t i = 0; i < cells.size(); ++i) path_dist_[i] = cells[i] * res;
   }
   distanceGrid(cm, {goal_cell}, &goal_dist_);
   const geometry::Pose2& local_goal = in.path[goal_index];

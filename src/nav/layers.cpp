@@ -239,17 +239,22 @@ std::uint8_t inflatedCost(double distance, double inscribed_radius, const Inflat
   return static_cast<std::uint8_t>((kInscribed - 1) * factor);
 }
 
-void inflate(Costmap& costmap, double inscribed_radius, const InflationParams& params) {
+void inflate(Costmap& costmap, double inscribed_radius, const InflationParams& params,
+             InflationScratch* scratch) {
   if (costmap.empty()) return;
+  InflationScratch own;
+  if (!scratch) scratch = &own;
   auto& cells = costmap.cells();
-  std::vector<std::uint8_t> lethal(cells.size());
+  std::vector<std::uint8_t>& lethal = scratch->lethal;
+  lethal.resize(cells.size());
   bool any = false;
   for (std::size_t i = 0; i < cells.size(); ++i) {
     lethal[i] = cells[i] == kLethal;
     any = any || lethal[i];
   }
   if (!any) return;
-  const std::vector<float> d = map::distanceTo(costmap.width(), costmap.height(), lethal);
+  const std::vector<float>& d =
+      scratch->distance.compute(costmap.width(), costmap.height(), lethal);
   const double res = costmap.resolution();
   // A table over distance in hundredths of a cell: the exp once per distinct distance.
   const double reach = params.inflation_radius / res;
@@ -293,7 +298,7 @@ void LayeredCostmap::centreOn(double x, double y) {
 void LayeredCostmap::update(double now) {
   master_.fill(kFreeSpace);
   for (auto& l : layers_) l->updateCosts(master_, now);
-  inflate(master_, inscribed_, inflation_);
+  inflate(master_, inscribed_, inflation_, &inflation_scratch_);
   dirty_ = false;
 }
 

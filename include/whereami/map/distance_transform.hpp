@@ -13,6 +13,22 @@ namespace whereami::map {
 /// distance is large.
 std::vector<float> distanceTo(int width, int height, const std::vector<std::uint8_t>& is_target);
 
+/// distanceTo for a caller that transforms a grid again and again (a costmap inflated every
+/// cycle): the same distances, into images kept from one call to the next, so that a grid of
+/// the same size allocates nothing. (Allocating and freeing megabytes twenty times a second
+/// leaves glibc's heap fragmented: a process's resident set then creeps up over hours.)
+class DistanceTransform {
+ public:
+  /// The distances of distanceTo(width, height, is_target), row-major, valid until the next
+  /// call.
+  const std::vector<float>& compute(int width, int height,
+                                    const std::vector<std::uint8_t>& is_target);
+
+ private:
+  std::vector<std::uint8_t> source_;
+  std::vector<float> distance_;
+};
+
 /// Metres from the centre of every cell of a row-major width x height grid of `resolution` m
 /// cells to the surface of the region where `in_region` is non-zero: the centre-to-centre
 /// distance to the nearest region cell (as distanceTo) less half a cell, times `resolution`;

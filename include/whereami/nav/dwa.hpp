@@ -17,8 +17,10 @@
 // turn is clear); near the goal the speed is bounded so it can stop there.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
+#include "whereami/map/distance_transform.hpp"
 #include "whereami/nav/controller.hpp"
 #include "whereami/util/radix_heap.hpp"
 
@@ -58,6 +60,8 @@ class DwaController : public LocalController {
 
   DwaParams params_;
   std::vector<float> path_dist_, goal_dist_;
+  std::vector<std::uint8_t> on_path_;      ///< the plan's cells, kept between cycles
+  map::DistanceTransform path_transform_;  ///< the distance to them, kept between cycles
   struct Reached {
     int cell;
     float distance;  ///< when it was pushed (a later, shorter one makes this entry stale)

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "whereami/geometry/pose2.hpp"
+#include "whereami/map/distance_transform.hpp"
 #include "whereami/map/occupancy_grid.hpp"
 #include "whereami/nav/costmap.hpp"
 #include "whereami/nav/footprint.hpp"
@@ -141,8 +142,18 @@ struct InflationParams {
 /// The inflated cost of a cell `distance` m from the nearest lethal cell (costmap_2d).
 std::uint8_t inflatedCost(double distance, double inscribed_radius, const InflationParams& p);
 
-/// Inflate `costmap` in place around its lethal cells (exact Euclidean distance transform).
-void inflate(Costmap& costmap, double inscribed_radius, const InflationParams& params);
+/// What inflate() can keep from one call to the next: the lethal mask and the distance
+/// transform's images (about 6 bytes a cell), so that a costmap inflated every cycle does not
+/// allocate and free them every cycle.
+struct InflationScratch {
+  std::vector<std::uint8_t> lethal;
+  map::DistanceTransform distance;
+};
+
+/// Inflate `costmap` in place around its lethal cells (exact Euclidean distance transform),
+/// working in `scratch` (nullptr: in memory of its own, freed on return).
+void inflate(Costmap& costmap, double inscribed_radius, const InflationParams& params,
+             InflationScratch* scratch = nullptr);
 
 /// The master grid and its layers, in one frame.
 class LayeredCostmap {
@@ -181,6 +192,7 @@ class LayeredCostmap {
   bool rolling_ = false;
   bool dirty_ = true;
   std::vector<std::unique_ptr<Layer>> layers_;
+  InflationScratch inflation_scratch_;
 };
 
 }  // namespace whereami::nav

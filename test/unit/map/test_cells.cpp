@@ -138,3 +138,26 @@ TEST(DistanceToSurface, NoRegionIsFarAway) {
   const std::vector<float> d = distanceToSurface(4, 3, std::vector<std::uint8_t>(12, 0), 0.05);
   for (float v : d) EXPECT_GT(v, 5.0 * 0.05);  // farther than anything in the grid
 }
+
+TEST(DistanceTransform, KeptImagesGiveDistanceTosDistancesWithoutAllocatingAgain) {
+  // One transform used again and again, as a costmap inflated every cycle uses it: the same
+  // distances as distanceTo on each grid, the same buffer while the size stays, and a change
+  // of size handled.
+  whereami::map::DistanceTransform transform;
+  const auto grid = [](int w, int h, int tx, int ty) {
+    std::vector<std::uint8_t> g(static_cast<std::size_t>(w) * h, 0);
+    g[static_cast<std::size_t>(ty) * w + tx] = 1;
+    return g;
+  };
+  const auto a = grid(30, 20, 3, 4), b = grid(30, 20, 25, 17), c = grid(7, 50, 6, 0);
+  const float* first = transform.compute(30, 20, a).data();
+  EXPECT_EQ(transform.compute(30, 20, a), whereami::map::distanceTo(30, 20, a));
+  EXPECT_FLOAT_EQ(transform.compute(30, 20, a)[4 * 30 + 6], 3.0f);  // three cells right
+  const std::vector<float>& db = transform.compute(30, 20, b);
+  EXPECT_EQ(db.data(), first);
+  EXPECT_EQ(db, whereami::map::distanceTo(30, 20, b));
+  EXPECT_FLOAT_EQ(db[17 * 30 + 25], 0.0f);
+  EXPECT_FLOAT_EQ(db[13 * 30 + 22], 5.0f);  // (3, 4) cells away
+  EXPECT_EQ(transform.compute(7, 50, c), whereami::map::distanceTo(7, 50, c));
+  EXPECT_EQ(transform.compute(7, 50, c).size(), 350u);
+}
