@@ -18,11 +18,13 @@ set(WHEREAMI_WARNINGS -Wall -Wextra)
 
 # AddressSanitizer (with LeakSanitizer) + UndefinedBehaviorSanitizer on everything built here:
 # scripts/whereami test --sanitize, in build folders of its own.
-option(WHEREAMI_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+# GCC's "undefined" leaves out float-cast-overflow (a double too large for the integer it is
+# cast to, e.g. a NaN or far-off coordinate turned into a cell index): it is asked for by name.
+option(WHEREAMI_SANITIZE "Build with -fsanitize=address,undefined,float-cast-overflow" OFF)
 if(WHEREAMI_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
-                      -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
+  add_compile_options(-fsanitize=address,undefined,float-cast-overflow
+                      -fno-sanitize-recover=undefined,float-cast-overflow -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined,float-cast-overflow)
 endif()
 
 # libFuzzer harnesses (fuzz/, scripts/whereami fuzz): clang only; everything built here is

@@ -31,6 +31,9 @@
 #include <whereami/NavStatus.h>
 
 #include <cmath>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include <iostream>
 #include <memory>
 #include <mutex>
@@ -642,6 +645,13 @@ class NavNode {
       last_refusal_ = text;
       server_.setAborted(r, text);
     }
+    // Between goals, hand the heap's free pages back to the kernel (every arena's, the
+    // planner thread's too). A node that plans and inflates megabytes for hours otherwise
+    // keeps the high-water mark of its fragmented heap: its resident set then creeps up and
+    // says nothing about what it really holds. Once per goal, a millisecond or so.
+#if defined(__GLIBC__)
+    malloc_trim(0);
+#endif
   }
 
   // --- outputs -----------------------------------------------------------------------------
