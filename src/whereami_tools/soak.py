@@ -20,6 +20,7 @@ import argparse
 import csv
 import math
 import os
+import signal
 import subprocess
 import sys
 
@@ -236,6 +237,10 @@ def parse_args(argv):
     return a
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
 def main(argv=None, root=None):
     try:
         from whereami_tools.experiment import package_dir
@@ -278,6 +283,10 @@ def main(argv=None, root=None):
               "results in %s" % (a.robot, cfg["world_name"], a.hours, a.real_time_factor, period,
                                  out), flush=True)
         interrupted = False
+        # Ctrl-C, and a `kill` (SIGTERM) of a soak left running in the background (where the
+        # shell has SIGINT ignored), end it early and judge what was recorded.
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, _interrupt)
         with open(os.path.join(out, "launch.log"), "w") as log:
             proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env,
                                     start_new_session=True)

@@ -6,8 +6,10 @@ localisers were scored (a run this short cannot judge memory growth: docs/soak.m
 arguments are refused with exit 2 and one line."""
 import csv
 import os
+import signal
 import subprocess
 import sys
+import time
 import unittest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -57,6 +59,31 @@ class SoakCli(unittest.TestCase):
                     self.assertIn(topic, topics)
                 self.assertGreater(topics["/scan"].message_count, 500, "10 Hz for 100 s of sim")
                 self.assertGreater(bag.get_end_time() - bag.get_start_time(), 100.0)
+
+    def test_a_kill_ends_a_soak_early_and_judges_what_was_recorded(self):
+        # A soak left running in the background (SIGINT ignored, as a shell's & leaves it),
+        # then `kill`ed: the launch comes down and the run is judged, exit 1.
+        with kept_dir() as out:
+            p = subprocess.Popen(["/usr/bin/python3", SOAK, "--hours", "0.5", "--out", out,
+                                  "--sample-period", "2"], stdout=subprocess.PIPE,
+                                 stderr=subprocess.STDOUT, text=True,
+                                 preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+            samples = os.path.join(out, "samples.csv")
+            deadline = time.monotonic() + pace.wall(180)
+            while time.monotonic() < deadline and p.poll() is None:
+                if os.path.exists(samples) and sum(1 for _ in open(samples)) >= 3:
+                    break
+                time.sleep(0.5)
+            self.assertIsNone(p.poll(), "the soak should still be running")
+            p.send_signal(signal.SIGTERM)
+            text, _ = p.communicate(timeout=pace.wall(120))
+            self.assertEqual(p.returncode, 1, text)
+            self.assertIn("interrupted; judging what was recorded", text)
+            with open(os.path.join(out, "summary.md")) as f:
+                self.assertIn("| ran the hours asked | **FAIL** |", f.read())
+            self.assertEqual(subprocess.run(["pgrep", "-f", out], stdout=subprocess.PIPE,
+                                            text=True).stdout.strip(), "",
+                             "no node of the launch left behind")
 
     def test_bad_arguments_exit_2_with_one_line(self):
         for args, words in ((["--hours", "0"], "--hours must be a positive"),
