@@ -68,22 +68,30 @@ class SoakCli(unittest.TestCase):
                                   "--sample-period", "2"], stdout=subprocess.PIPE,
                                  stderr=subprocess.STDOUT, text=True,
                                  preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
-            samples = os.path.join(out, "samples.csv")
-            deadline = time.monotonic() + pace.wall(180)
-            while time.monotonic() < deadline and p.poll() is None:
-                if os.path.exists(samples) and sum(1 for _ in open(samples)) >= 3:
-                    break
-                time.sleep(0.5)
-            self.assertIsNone(p.poll(), "the soak should still be running")
-            p.send_signal(signal.SIGTERM)
-            text, _ = p.communicate(timeout=pace.wall(120))
-            self.assertEqual(p.returncode, 1, text)
-            self.assertIn("interrupted; judging what was recorded", text)
-            with open(os.path.join(out, "summary.md")) as f:
-                self.assertIn("| ran the hours asked | **FAIL** |", f.read())
-            self.assertEqual(subprocess.run(["pgrep", "-f", out], stdout=subprocess.PIPE,
-                                            text=True).stdout.strip(), "",
-                             "no node of the launch left behind")
+            launch = "out:=" + out  # on the soak's roslaunch command line
+            try:
+                samples = os.path.join(out, "samples.csv")
+                deadline = time.monotonic() + pace.wall(180)
+                while time.monotonic() < deadline and p.poll() is None:
+                    if os.path.exists(samples) and sum(1 for _ in open(samples)) >= 3:
+                        break
+                    time.sleep(0.5)
+                self.assertIsNone(p.poll(), "the soak should still be running")
+                p.send_signal(signal.SIGTERM)
+                text, _ = p.communicate(timeout=pace.wall(120))
+                self.assertEqual(p.returncode, 1, text)
+                self.assertIn("interrupted; judging what was recorded", text)
+                with open(os.path.join(out, "summary.md")) as f:
+                    self.assertIn("| ran the hours asked | **FAIL** |", f.read())
+                self.assertEqual(subprocess.run(["pgrep", "-f", launch], stdout=subprocess.PIPE,
+                                                text=True).stdout.strip(), "",
+                                 "the soak's launch was left behind")
+            finally:
+                # Whatever failed above, no stack is left running to load the tests after it.
+                if p.poll() is None:
+                    p.kill()
+                    p.wait()
+                subprocess.run(["pkill", "-INT", "-f", launch])
 
     def test_bad_arguments_exit_2_with_one_line(self):
         for args, words in ((["--hours", "0"], "--hours must be a positive"),
