@@ -12,6 +12,9 @@
   <arg name="sample_period" default="60"/>  <!-- wall s between samples -->
   <arg name="bag" default=""/>              <!-- a rosbag of what replay needs (none: "") -->
 
+  <!-- Every node at its usual level, and move_base's heap after each goal (docs/soak.md). -->
+  <env name="ROSCONSOLE_CONFIG_FILE" value="$(find whereami)/config/soak_rosconsole.config"/>
+
   <include file="$(find whereami)/launch/robot.launch.xml">
     <arg name="robot" value="$(arg robot)"/>
     <arg name="world" value="$(arg world)"/>

@@ -651,6 +651,15 @@ class NavNode {
     // says nothing about what it really holds. Once per goal, a millisecond or so.
 #if defined(__GLIBC__)
     malloc_trim(0);
+#if __GLIBC_PREREQ(2, 33)
+    // What the heap holds then, for a soak to tell a leak (in use grows) from fragmentation
+    // (only what is held grows): logger ros.whereami.memory, at DEBUG (launch/soak.launch
+    // turns it on).
+    const struct mallinfo2 heap = mallinfo2();
+    ROS_DEBUG_NAMED("memory", "move_base: heap after goal %lu: %.2f MB in use, %.2f MB held",
+                    ++goals_finished_, (heap.uordblks + heap.hblkhd) / 1e6,
+                    (heap.arena + heap.hblkhd) / 1e6);
+#endif
 #endif
   }
 
@@ -812,6 +821,7 @@ class NavNode {
   nav::Costmap static_costmap_;
   CostmapHandle global_, local_;
   std::string fatal_, last_refusal_;
+  unsigned long goals_finished_ = 0;  ///< goals ended (reached or not), for the heap's log
 
   Pose2 robot_global_, robot_local_, odom_in_map_;
   bool have_pose_ = false, have_odom_in_map_ = false, was_driving_ = false, in_contact_ = false;

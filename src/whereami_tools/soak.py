@@ -20,6 +20,7 @@ import argparse
 import csv
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -189,12 +190,38 @@ def write_summary(path, cfg, out, verdicts):
                                      fmt_m(out.get("mcl_rmse_first")),
                                      fmt_m(out.get("mcl_rmse_last")),
                                      fmt_m(out.get("ekf_rmse_all")))]
+    if out.get("heap"):
+        lines += ["", "## move_base's heap", "", out["heap"]]
     if out["events"]:
         lines += ["", "## Events", ""] + ["- " + e for e in out["events"][:50]]
     lines += ["", "Files: samples.csv (every sample period), goals.csv, events.log, launch.log "
               "(docs/soak.md)."]
     with open(path, "w") as f:
         f.write("\n".join(lines) + "\n")
+
+
+HEAP_LINE = re.compile(r"heap after goal (\d+): ([0-9.]+) MB in use, ([0-9.]+) MB held")
+
+
+def read_heap(path):
+    """move_base's heap after each goal, from its own log in the launch's output: a list of
+    (goal, MB in use, MB held). In use growing is a leak; only held growing, fragmentation."""
+    if not os.path.exists(path):
+        return []
+    with open(path, errors="replace") as f:
+        return [(int(m.group(1)), float(m.group(2)), float(m.group(3)))
+                for m in (HEAP_LINE.search(line) for line in f) if m]
+
+
+def heap_line(heap):
+    """One line of the summary on move_base's heap, or None without figures."""
+    if len(heap) < 2:
+        return None
+    (g0, use0, held0), (g1, use1, held1) = heap[0], heap[-1]
+    peak = max(h[1] for h in heap)
+    return ("move_base's heap (its own log, after each goal, free pages handed back): after "
+            "goal %d %.2f MB in use of %.2f MB held; after goal %d %.2f MB of %.2f MB; the most "
+            "in use %.2f MB." % (g0, use0, held0, g1, use1, held1, peak))
 
 
 def read_csv(path):
@@ -305,6 +332,7 @@ def main(argv=None, root=None):
         goals = read_csv(os.path.join(out, "goals.csv"))
         events = read_events(os.path.join(out, "events.log"))
         summary, verdicts = judge(rows, goals, events, a.hours, warmup)
+        summary["heap"] = heap_line(read_heap(os.path.join(out, "launch.log")))
         write_summary(os.path.join(out, "summary.md"), cfg, summary, verdicts)
         with open(os.path.join(out, "summary.md")) as f:
             print(f.read(), end="")

@@ -89,6 +89,27 @@ class JudgeTest(unittest.TestCase):
         self.assertIn("| no crash | pass |", text)
         self.assertIn("mcl is gone", text)
 
+    def test_move_bases_heap_is_read_from_its_log(self):
+        # The launch's output as roslaunch writes it: colour codes, stamps, other lines between.
+        path = os.path.join(tempfile.mkdtemp(), "launch.log")
+        with open(path, "w") as f:
+            f.write("[ INFO] [1.0, 2.0]: move_base: goal reached (0.02 m off by the localiser)\n"
+                    "\x1b[32m[DEBUG] [1797.5, 30.1]: move_base: heap after goal 1: 8.25 MB in "
+                    "use, 11.50 MB held\x1b[0m\n"
+                    "[ WARN] [1800.0, 31.0]: mcl: something else\n"
+                    "[DEBUG] [1900.5, 60.2]: move_base: heap after goal 2: 9.75 MB in use, "
+                    "12.00 MB held\n"
+                    "[DEBUG] [2000.0, 90.0]: move_base: heap after goal 3: 8.50 MB in use, "
+                    "12.25 MB held\n")
+        heap = soak.read_heap(path)
+        self.assertEqual(heap, [(1, 8.25, 11.5), (2, 9.75, 12.0), (3, 8.5, 12.25)])
+        line = soak.heap_line(heap)
+        for words in ("after goal 1 8.25 MB in use of 11.50 MB held", "after goal 3 8.50 MB of "
+                      "12.25 MB", "the most in use 9.75 MB"):
+            self.assertIn(words, line)
+        self.assertIsNone(soak.heap_line(heap[:1]))
+        self.assertEqual(soak.read_heap(path + ".missing"), [])
+
     def test_bad_arguments_are_refused(self):
         for argv in (["--hours", "0"], ["--hours", "nan"], ["--real-time-factor", "-1"]):
             with self.assertRaises(soak.SoakError):
