@@ -26,14 +26,19 @@ void systematicResample(const ParticleSet& in, std::size_t n, Rng& rng, Particle
 
 namespace {
 
-// The bit reversal of m in `bits` bits: 0, 1/2, 1/4, 3/4, ... of the comb when scaled.
+// The bit reversal of m in `bits` bits: 0, 1/2, 1/4, 3/4, ... of the comb when scaled. The
+// whole word reversed by swapping halves, quarters, ... (six steps, not a step per bit: a bit
+// loop was a third of the count's time), then shifted down to `bits` bits.
 std::size_t reverseBits(std::size_t m, int bits) {
-  std::size_t r = 0;
-  for (int b = 0; b < bits; ++b) {
-    r = (r << 1) | (m & 1u);
-    m >>= 1;
-  }
-  return r;
+  if (bits == 0) return 0;
+  std::uint64_t r = m;
+  r = ((r >> 1) & 0x5555555555555555ull) | ((r & 0x5555555555555555ull) << 1);
+  r = ((r >> 2) & 0x3333333333333333ull) | ((r & 0x3333333333333333ull) << 2);
+  r = ((r >> 4) & 0x0f0f0f0f0f0f0f0full) | ((r & 0x0f0f0f0f0f0f0f0full) << 4);
+  r = ((r >> 8) & 0x00ff00ff00ff00ffull) | ((r & 0x00ff00ff00ff00ffull) << 8);
+  r = ((r >> 16) & 0x0000ffff0000ffffull) | ((r & 0x0000ffff0000ffffull) << 16);
+  r = (r >> 32) | (r << 32);
+  return static_cast<std::size_t>(r >> (64 - bits));
 }
 
 }  // namespace
