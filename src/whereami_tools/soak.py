@@ -63,6 +63,11 @@ def window_rmse(rows, key, lo_s, hi_s):
     return rmse_of(sq, n)
 
 
+# Wall s the MCL may go without an update while a goal is driven: longer than the navigation's
+# progress check (10 s of sim time) and its first recovery take at 2x real time.
+MCL_STALL_S = 30.0
+
+
 def judge(rows, goals, events, hours, warmup_s, nodes=WATCHED):
     """The summary of a soak: a dict of figures and a list of (target, passed, what) lines."""
     out = {"rows": len(rows), "goals": len(goals), "events": list(events)}
@@ -104,17 +109,35 @@ def judge(rows, goals, events, hours, warmup_s, nodes=WATCHED):
     verdicts.append(("no crash", not crashed,
                      "every node alive to the end, never restarted" if not crashed
                      else "died or restarted: " + ", ".join(crashed)))
-    # hangs: sim time and MCL updates moving in every period; every goal ended
+    # hangs: sim time moving in every period; the MCL updating while a goal is driven (a robot
+    # that stands still while driving, turning on the spot until the progress check's recovery
+    # frees it, gives the MCL nothing to update on: only a silence longer than MCL_STALL_S of
+    # wall time counts); every goal ended
     stalls = []
+    quiet_from = quiet_to = None
+
+    def end_quiet():
+        if quiet_from is not None and quiet_to - quiet_from >= MCL_STALL_S:
+            stalls.append("the MCL did not update while driving for %.0f s (wall %.0f-%.0f s)"
+                          % (quiet_to - quiet_from, quiet_from, quiet_to))
+
     for a, b in zip(rows, rows[1:]):
+        quiet = False
         if float(b["sim_s"]) <= float(a["sim_s"]):
             stalls.append("sim time stood at %.1f s (wall %.0f-%.0f s)"
                           % (float(a["sim_s"]), float(a["wall_s"]), float(b["wall_s"])))
-        elif int(b.get("mcl_updates", 0) or 0) <= int(a.get("mcl_updates", 0) or 0) and \
+        else:
+            quiet = int(b.get("mcl_updates", 0) or 0) <= int(a.get("mcl_updates", 0) or 0) and \
                 int(b.get("goals_ended", 0) or 0) == int(a.get("goals_ended", 0) or 0) and \
-                b.get("driving", "0") == "1" and a.get("driving", "0") == "1":
-            stalls.append("the MCL did not update while driving (wall %.0f-%.0f s)"
-                          % (float(a["wall_s"]), float(b["wall_s"])))
+                b.get("driving", "0") == "1" and a.get("driving", "0") == "1"
+        if quiet:
+            if quiet_from is None:
+                quiet_from = float(a["wall_s"])
+            quiet_to = float(b["wall_s"])
+        else:
+            end_quiet()
+            quiet_from = None
+    end_quiet()
     hung_goals = [g for g in goals if g.get("outcome") == "no answer"]
     out["stalls"] = stalls
     verdicts.append(("no hang", not stalls and not hung_goals,

@@ -64,6 +64,20 @@ class JudgeTest(unittest.TestCase):
     def test_sim_time_standing_still_is_a_hang(self):
         self.assertFalse(verdicts_of(rows(stall_at=50))["no hang"])
 
+    def test_an_mcl_silent_while_driving_is_a_hang_only_when_it_lasts(self):
+        # 2 s periods: 8 s of a robot turning on the spot until a recovery frees it is not a
+        # hang; the MCL silent for 40 s while a goal is driven is.
+        def silent(first, last):
+            rs = rows(hours=0.1, period=2.0)
+            for k in range(first, len(rs)):
+                rs[k]["mcl_updates"] = str(10 * min(k, first) + 10 * max(0, k - last))
+                rs[k]["goals_ended"] = "0"
+            return rs
+        self.assertTrue(verdicts_of(silent(40, 44), hours=0.1)["no hang"])
+        self.assertFalse(verdicts_of(silent(40, 60), hours=0.1)["no hang"])
+        _, v = soak.judge(silent(40, 60), [], [], 0.1, 600.0, nodes=NODES)
+        self.assertIn("for 40 s (wall 80-120 s)", dict((n, w) for n, _, w in v)["no hang"])
+
     def test_a_goal_never_answered_is_a_hang(self):
         self.assertFalse(verdicts_of(rows(), goals=[{"outcome": "no answer"}])["no hang"])
 
