@@ -156,7 +156,6 @@ void SensorModel::refreshTables(double range_max) const {
     if (found.second) terms_.push_back(terms_of(d, d));
     return found.first->second;
   };
-  for (const float d : dist) index_of(d);
   // Rows padded to a power of two: an end point's entry is at (row << shift) + column, which
   // the end points' loop computes four at a time (SSE2 has no 32-bit multiply).
   const std::size_t w = static_cast<std::size_t>(map_->width());
@@ -168,21 +167,17 @@ void SensorModel::refreshTables(double range_max) const {
     throw std::length_error("the map's " + std::to_string(w) + " x " + std::to_string(h) +
                             " cells are too many for the likelihood field");
   }
+  // Each cell's entry, found once; kept in two bytes a cell when the table allows.
   term_of_cell16_.clear();
-  term_of_cell32_.clear();
-  const auto fill = [&](auto* cells) {
-    cells->assign(padded + 1, 0);  // padding and the last entry (off the grid): 0
-    for (std::size_t cy = 0; cy < h; ++cy) {
-      for (std::size_t cx = 0; cx < w; ++cx) {
-        (*cells)[(cy << term_shift_) + cx] = index_of(dist[cy * w + cx]);
-      }
+  term_of_cell32_.assign(padded + 1, 0);  // padding and the last entry (off the grid): 0
+  for (std::size_t cy = 0; cy < h; ++cy) {
+    for (std::size_t cx = 0; cx < w; ++cx) {
+      term_of_cell32_[(cy << term_shift_) + cx] = index_of(dist[cy * w + cx]);
     }
-    cells->shrink_to_fit();
-  };
+  }
   if (terms_.size() <= 65536) {
-    fill(&term_of_cell16_);
-  } else {
-    fill(&term_of_cell32_);
+    term_of_cell16_.assign(term_of_cell32_.begin(), term_of_cell32_.end());
+    std::vector<std::uint32_t>().swap(term_of_cell32_);
   }
   table_map_ = map_;
   table_range_max_ = range_max;
