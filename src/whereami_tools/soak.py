@@ -68,9 +68,12 @@ def window_rmse(rows, key, lo_s, hi_s):
 MCL_STALL_S = 30.0
 
 
-def judge(rows, goals, events, hours, warmup_s, nodes=WATCHED):
-    """The summary of a soak: a dict of figures and a list of (target, passed, what) lines."""
-    out = {"rows": len(rows), "goals": len(goals), "events": list(events)}
+def judge(rows, goals, events, hours, warmup_s, nodes=WATCHED, interrupted=False):
+    """The summary of a soak: a dict of figures and a list of (target, passed, what) lines.
+    interrupted: the soak was stopped early (Ctrl-C, a kill). Its last sample is then taken
+    while the launch takes the nodes down, so a node missing from it only is not a crash."""
+    out = {"rows": len(rows), "goals": len(goals), "events": list(events),
+           "interrupted": interrupted}
     verdicts = []
     if not rows:
         verdicts.append(("the soak ran", False, "no sample was written"))
@@ -80,12 +83,15 @@ def judge(rows, goals, events, hours, warmup_s, nodes=WATCHED):
     out["sim_h"] = float(rows[-1]["sim_s"]) / 3600.0
     out["ran_full"] = wall_end >= hours * 3600.0 * 0.98
     verdicts.append(("ran the hours asked", out["ran_full"],
-                     "%.2f h of %.2f h" % (wall_end / 3600.0, hours)))
-    # crashes: alive to the end with the first pid
+                     "%.2f h of %.2f h%s" % (wall_end / 3600.0, hours,
+                                            ", stopped early" if interrupted else "")))
+    # crashes: alive to the end with the first pid (to the sample before the stop, when stopped)
+    alive_rows = rows[:-1] if interrupted and len(rows) > 1 else rows
     per_node = {}
     crashed = []
+    taken_down = []
     for name in nodes:
-        pids = [r.get(name + "_pid", "") for r in rows]
+        pids = [r.get(name + "_pid", "") for r in alive_rows]
         seen = [p for p in pids if p not in ("", "0")]
         alive_end = pids[-1] not in ("", "0")
         restarts = sum(1 for a, b in zip(seen, seen[1:]) if a != b)
@@ -105,9 +111,17 @@ def judge(rows, goals, events, hours, warmup_s, nodes=WATCHED):
             "rss_growth_mb_per_h": growth, "cpu_share": cpu_share}
         if not alive_end or restarts:
             crashed.append(name)
+        elif rows[-1].get(name + "_pid", "") in ("", "0"):
+            taken_down.append(name)
     out["nodes"] = per_node
+    if interrupted and taken_down:
+        # the stop's own "is gone" lines are not news
+        gone = tuple("%s is gone" % n for n in taken_down)
+        out["events"] = [e for e in out["events"] if not any(g in e for g in gone)] + \
+            ["stopped early: %s taken down by the stop" % ", ".join(taken_down)]
     verdicts.append(("no crash", not crashed,
-                     "every node alive to the end, never restarted" if not crashed
+                     ("every node alive to the end, never restarted" if not interrupted else
+                      "every node alive until the stop, never restarted") if not crashed
                      else "died or restarted: " + ", ".join(crashed)))
     # hangs: sim time moving in every period; the MCL updating while a goal is driven (a robot
     # that stands still while driving, turning on the spot until the progress check's recovery
@@ -354,7 +368,8 @@ def main(argv=None, root=None):
         rows = read_csv(os.path.join(out, "samples.csv"))
         goals = read_csv(os.path.join(out, "goals.csv"))
         events = read_events(os.path.join(out, "events.log"))
-        summary, verdicts = judge(rows, goals, events, a.hours, warmup)
+        summary, verdicts = judge(rows, goals, events, a.hours, warmup,
+                                  interrupted=interrupted)
         summary["heap"] = heap_line(read_heap(os.path.join(out, "launch.log")))
         write_summary(os.path.join(out, "summary.md"), cfg, summary, verdicts)
         with open(os.path.join(out, "summary.md")) as f:

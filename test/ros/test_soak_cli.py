@@ -82,7 +82,10 @@ class SoakCli(unittest.TestCase):
                 self.assertEqual(p.returncode, 1, text)
                 self.assertIn("interrupted; judging what was recorded", text)
                 with open(os.path.join(out, "summary.md")) as f:
-                    self.assertIn("| ran the hours asked | **FAIL** |", f.read())
+                    summary = f.read()
+                self.assertIn("| ran the hours asked | **FAIL** |", summary)
+                # the nodes the stop took down are not crashes
+                self.assertIn("| no crash | pass |", summary)
                 self.assertEqual(subprocess.run(["pgrep", "-f", launch], stdout=subprocess.PIPE,
                                                 text=True).stdout.strip(), "",
                                  "the soak's launch was left behind")

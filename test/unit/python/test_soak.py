@@ -61,6 +61,23 @@ class JudgeTest(unittest.TestCase):
         self.assertFalse(verdicts_of(rows(dead_after=30))["no crash"])
         self.assertFalse(verdicts_of(rows(restart_at=30))["no crash"])
 
+    def test_nodes_taken_down_by_an_early_stop_are_not_a_crash(self):
+        # the last sample of a stopped soak is taken while the launch takes the nodes down
+        rs = rows(hours=1.0)
+        for name in NODES:
+            rs[-1][name + "_pid"], rs[-1][name + "_rss_mb"] = "0", "nan"
+        events = ["wall 3600 s: mcl is gone (was pid 101)"]
+        out, v = soak.judge(rs, [], events, 2.0, 600.0, nodes=NODES, interrupted=True)
+        passed = {name: p for name, p, _ in v}
+        self.assertTrue(passed["no crash"], v)
+        self.assertFalse(passed["ran the hours asked"])
+        self.assertEqual(out["events"], ["stopped early: world, mcl taken down by the stop"])
+        # not stopped, the same samples are a crash; and a death before the stop still is one
+        self.assertFalse(verdicts_of(rs)["no crash"])
+        _, v = soak.judge(rows(hours=1.0, dead_after=30), [], [], 2.0, 600.0, nodes=NODES,
+                          interrupted=True)
+        self.assertFalse({name: p for name, p, _ in v}["no crash"])
+
     def test_sim_time_standing_still_is_a_hang(self):
         self.assertFalse(verdicts_of(rows(stall_at=50))["no hang"])
 
