@@ -96,6 +96,7 @@ add_library(whereami_core STATIC
   src/nav/ompl_planner.cpp
   src/nav/supervisor.cpp
   src/nav/nav_params.cpp
+  src/nav/nav_rig.cpp
 )
 target_include_directories(whereami_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -194,6 +195,8 @@ endif()
 
 # Offline MCL trials against the core simulator (no ROS): measured defaults, docs/mcl.md.
 whereami_core_executable(mcl_trials tools/mcl_trials.cpp)
+# Offline navigation trials: the navigation core in closed loop to random goals (docs/nav.md).
+whereami_core_executable(nav_trials tools/nav_trials.cpp)
 
 install(DIRECTORY maps config launch worlds urdf
   DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}
@@ -273,6 +276,7 @@ if(CATKIN_ENABLE_TESTING)
     test/unit/nav/test_control.cpp
     test/unit/nav/test_rpp.cpp
     test/unit/nav/test_supervisor.cpp
+    test/unit/nav/test_nav_rig.cpp
     test/unit/nav/test_nav_params.cpp
     test/unit/nav/test_radix_heap.cpp)
 

@@ -58,8 +58,8 @@ Path DwaController::rollout(const geometry::Pose2& pose, const Twist2& cmd) cons
   return out;
 }
 
-void DwaController::distanceGrid(const Costmap& costmap, const std::vector<int>& seeds,
-                                 std::vector<float>* out) const {
+void DwaController::distanceGrid(const Costmap& costmap, const std::vector<Seed>& seeds,
+                                 std::vector<float>* out) {
   const int w = costmap.width(), h = costmap.height();
   std::vector<float>& d = *out;
   d.assign(static_cast<std::size_t>(w) * h, kFar);
@@ -70,9 +70,12 @@ void DwaController::distanceGrid(const Costmap& costmap, const std::vector<int>&
   open.clear();
   const float res = static_cast<float>(costmap.resolution());
   const double key_scale = 1000.0 / res;
-  for (int s : seeds) {
-    d[s] = 0.0f;
-    open.push(0, {s, 0.0f});
+  seeded_.assign(d.size(), 0);
+  for (const Seed& s : seeds) {
+    seeded_[static_cast<std::size_t>(s.cell)] = 1;
+    if (s.distance >= d[s.cell]) continue;
+    d[s.cell] = s.distance;
+    open.push(static_cast<std::uint64_t>(s.distance * key_scale), {s.cell, s.distance});
   }
   const float diag = res * std::sqrt(2.0f);
   const auto& cells = costmap.cells();
@@ -81,6 +84,9 @@ void DwaController::distanceGrid(const Costmap& costmap, const std::vector<int>&
     const int c = r.cell;
     const float dc = d[c];
     if (r.distance > dc) continue;  // a stale entry: a shorter way was found after it
+    // A cell narrower than the robot is reached but not gone through (seeds excepted): see
+    // the header.
+    if (narrow_[static_cast<std::size_t>(c)] && !seeded_[static_cast<std::size_t>(c)]) continue;
     const int x = c % w, y = c / w;
     for (int dy = -1; dy <= 1; ++dy) {
       for (int dx = -1; dx <= 1; ++dx) {
@@ -117,14 +123,20 @@ ControlResult DwaController::computeVelocity(const ControlInput& in) {
   // The plan inside the local window seeds the path distances; its last point there is the
   // local goal.
   std::vector<int> path_cells;
+  std::vector<double> path_along;  // m along the plan from its start to each of path_cells
   int goal_cell = -1;
   std::size_t goal_index = 0;
+  double travelled = 0.0;
   for (std::size_t i = 0; i < in.path.size(); ++i) {
+    if (i > 0) {
+      travelled += std::hypot(in.path[i].x - in.path[i - 1].x, in.path[i].y - in.path[i - 1].y);
+    }
     int cx, cy;
     if (!cm.worldToCell(in.path[i].x, in.path[i].y, &cx, &cy)) break;
     const int c = static_cast<int>(cm.index(cx, cy));
     if (cm.cells()[c] >= kInscribed) continue;  // a plan point that is now blocked
     path_cells.push_back(c);
+    path_along.push_back(travelled);
     goal_cell = c;
     goal_index = i;
   }
@@ -142,7 +154,29 @@ ControlResult DwaController::computeVelocity(const ControlInput& in) {
     path_dist_.resize(cells.size());
     for (std::size_t i = 0; i < cells.size(); ++i) path_dist_[i] = cells[i] * res;
   }
-  distanceGrid(cm, {goal_cell}, &goal_dist_);
+  // To the local goal the plan's way: every plan cell seeds the search with what is left of
+  // the plan from it, so a cell's distance is the way to the plan and then along it. Seeded
+  // at the local goal alone (base_local_planner's goal map) a way round something that the
+  // plan does not take, or a corner cut tighter than the plan's, scored as progress, and
+  // the robot could stand at a corridor's corner or a door turning back and forth, each
+  // rollout along the plan scoring no better than standing.
+  // Where the robot cannot pass: less than half its width from a lethal cell (centre to
+  // centre). Cells below kInscribed can be nearer than that when the base's origin is not
+  // its middle (the alternative robot's is 0.11 m from its rear): a 0.15 m gap where two of
+  // the office's walls meet let the search through into the next room.
+  {
+    lethal_.resize(cm.cells().size());
+    for (std::size_t i = 0; i < lethal_.size(); ++i) lethal_[i] = cm.cells()[i] >= kLethal;
+    const std::vector<float>& clear = clearance_.compute(cm.width(), cm.height(), lethal_);
+    const float half = static_cast<float>(0.5 * footprintWidth(in.footprint) / cm.resolution());
+    narrow_.resize(clear.size());
+    for (std::size_t i = 0; i < clear.size(); ++i) narrow_[i] = clear[i] < half;
+  }
+  seeds_.clear();
+  for (std::size_t k = 0; k < path_cells.size(); ++k) {
+    seeds_.push_back({path_cells[k], static_cast<float>(path_along.back() - path_along[k])});
+  }
+  distanceGrid(cm, seeds_, &goal_dist_);
   const geometry::Pose2& local_goal = in.path[goal_index];
   const bool final_goal = goal_index + 1 == in.path.size();
   const double dist_to_goal = std::hypot(in.goal.x - in.pose.x, in.goal.y - in.pose.y);
@@ -194,11 +228,28 @@ ControlResult DwaController::computeVelocity(const ControlInput& in) {
   bool best_cut = true;
   Twist2 best_cmd;
   Path best_traj;
-  const int w = cm.width();
+  const int w = cm.width(), h = cm.height();
+  // A distance at a point, interpolated between the four cell centres round it: a rollout
+  // 2 cm long must score its 2 cm. Read cell by cell, every short rollout ended in the cell it
+  // began in, scored the same as turning on the spot, and a robot just started (its window
+  // up to 0.1 m/s) could stand in a door turning back and forth. Next to a cell the search
+  // did not reach (a wall), the point's own cell.
   auto gridAt = [&](const std::vector<float>& g, double x, double y) {
     int cx, cy;
     if (!cm.worldToCell(x, y, &cx, &cy)) return kFar;
-    return g[static_cast<std::size_t>(cy) * w + cx];
+    const float own = g[static_cast<std::size_t>(cy) * w + cx];
+    if (own >= kFar) return kFar;
+    if (w < 2 || h < 2) return own;
+    const double gx = (x - cm.originX()) / cm.resolution() - 0.5;
+    const double gy = (y - cm.originY()) / cm.resolution() - 0.5;
+    const int x0 = std::clamp(static_cast<int>(std::floor(gx)), 0, w - 2);
+    const int y0 = std::clamp(static_cast<int>(std::floor(gy)), 0, h - 2);
+    const float tx = static_cast<float>(std::clamp(gx - x0, 0.0, 1.0));
+    const float ty = static_cast<float>(std::clamp(gy - y0, 0.0, 1.0));
+    const std::size_t i = static_cast<std::size_t>(y0) * w + x0;
+    const float a = g[i], b = g[i + 1], c = g[i + w], d = g[i + w + 1];
+    if (a >= kFar || b >= kFar || c >= kFar || d >= kFar) return own;
+    return (a + (b - a) * tx) * (1.0f - ty) + (c + (d - c) * tx) * ty;
   };
   std::size_t rejected = 0, tried = 0;
   for (int i = 0; i < nv; ++i) {

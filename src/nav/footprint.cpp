@@ -172,6 +172,23 @@ double inscribedRadius(const Footprint& f) {
   return inside ? best : 0.0;
 }
 
+double footprintWidth(const Footprint& f) {
+  if (f.size() < 3) return 0.0;
+  double best = INFINITY;
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    const Point2& a = f[i];
+    const Point2& b = f[(i + 1) % f.size()];
+    const double len = std::hypot(b.x - a.x, b.y - a.y);
+    if (len < 1e-12) continue;
+    double far = 0.0;
+    for (const auto& p : f) {
+      far = std::max(far, std::fabs((b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x)) / len);
+    }
+    best = std::min(best, far);
+  }
+  return std::isfinite(best) ? best : 0.0;
+}
+
 double circumscribedRadius(const Footprint& f) {
   double best = 0.0;
   for (const auto& p : f) best = std::max(best, std::hypot(p.x, p.y));

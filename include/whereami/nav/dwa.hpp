@@ -2,7 +2,8 @@
 // velocities reachable within one control period are sampled, each rolled out for sim_time
 // with the footprint checked on the local costmap at every step, and scored
 //   path_distance_bias * (distance of the end point from the plan, m; straight)
-// + goal_distance_bias * (distance of the end point from the local goal along free cells, m)
+// + goal_distance_bias * (distance of the end point to the local goal the plan's way, m: to a
+//                          plan cell along free cells, then what is left of the plan from it)
 // + path_distance_bias * (distance of the point forward_point_distance ahead from the plan, m)
 // + occdist_scale * (highest cost under the footprint along the rollout)
 // + twirling_scale * |w|.
@@ -11,8 +12,13 @@
 // as stopping from it takes (one period, then braking); a collision later cuts it short there,
 // where it is scored, and such a rollout is chosen only when no whole one is free. A robot that
 // already touches something (pushed by a bump) may take any rollout that never gets deeper in
-// and comes out: else it could never move again. The distance to the local goal along free
-// cells comes from Dijkstra on the costmap (base_local_planner's MapGrid). When the plan leaves
+// and comes out: else it could never move again. The distance to the local goal comes from
+// Dijkstra on the costmap seeded at every plan cell in the window with the plan's length left
+// from it (base_local_planner's MapGrid seeds the local goal alone, and scores a way the plan
+// does not take as progress). The search reaches cells nearer a lethal one than half the
+// footprint's width but does not go on through them: a gap the robot cannot pass (two walls
+// not quite meeting) is not a way. The distances are read between cell centres (bilinear), so a
+// short rollout scores the few centimetres it covers. When the plan leaves
 // more than rotate_to_heading_angle off the heading, the robot first turns on the spot (if the
 // turn is clear); near the goal the speed is bounded so it can stop there.
 #pragma once
@@ -53,13 +59,20 @@ class DwaController : public LocalController {
   Path rollout(const geometry::Pose2& pose, const Twist2& cmd) const;
 
  private:
-  /// Dijkstra distances (m) over cells with cost below kInscribed from the seed cells; cells
-  /// not reached hold a large value.
-  void distanceGrid(const Costmap& costmap, const std::vector<int>& seeds,
-                    std::vector<float>* out) const;
+  struct Seed {
+    int cell;
+    float distance;  ///< m, where the search starts from at this cell
+  };
+  /// Dijkstra distances (m) over cells with cost below kInscribed from the seed cells (each
+  /// starting at its own distance); cells not reached hold a large value.
+  void distanceGrid(const Costmap& costmap, const std::vector<Seed>& seeds,
+                    std::vector<float>* out);
 
   DwaParams params_;
   std::vector<float> path_dist_, goal_dist_;
+  std::vector<Seed> seeds_;                ///< the goal distances' seeds, kept between cycles
+  std::vector<std::uint8_t> lethal_, narrow_, seeded_;  ///< per cell, kept between cycles
+  map::DistanceTransform clearance_;       ///< to the lethal cells, kept between cycles
   std::vector<std::uint8_t> on_path_;      ///< the plan's cells, kept between cycles
   map::DistanceTransform path_transform_;  ///< the distance to them, kept between cycles
   struct Reached {

@@ -43,6 +43,9 @@ Footprint convexHull(std::vector<Point2> points);
 /// outside it) and to its farthest vertex: costmap_2d's inscribed and circumscribed radii.
 double inscribedRadius(const Footprint& footprint);
 double circumscribedRadius(const Footprint& footprint);
+/// The narrowest gap (m) the convex footprint could pass through in any heading: its minimum
+/// width (over its edges, the farthest vertex from the edge's line). 0 for fewer than 3 points.
+double footprintWidth(const Footprint& footprint);
 
 /// `footprint` placed at `pose` (in the costmap's frame).
 Footprint transformed(const Footprint& footprint, const geometry::Pose2& pose);

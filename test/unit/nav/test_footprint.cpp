@@ -61,6 +61,23 @@ TEST(Footprint, AlternativeRobotIsOffCentre) {
   EXPECT_NEAR(nav::circumscribedRadius(f), std::hypot(0.4, 0.025), 1e-6);
 }
 
+TEST(Footprint, WidthIsTheNarrowestGapItPasses) {
+  // a 0.4 x 0.3 box anywhere about its origin, turned or not: 0.3
+  EXPECT_NEAR(nav::footprintWidth({{-0.1, -0.15}, {0.3, -0.15}, {0.3, 0.15}, {-0.1, 0.15}}), 0.3,
+              1e-12);
+  EXPECT_NEAR(nav::footprintWidth(nav::transformed(
+                  {{-0.1, -0.15}, {0.3, -0.15}, {0.3, 0.15}, {-0.1, 0.15}}, {0.5, -2.0, 0.7})),
+              0.3, 1e-12);
+  // a right triangle with legs 3 and 4: its height over the hypotenuse, 2.4
+  EXPECT_NEAR(nav::footprintWidth({{0.0, 0.0}, {4.0, 0.0}, {0.0, 3.0}}), 2.4, 1e-12);
+  // a circle's polygon: its diameter, within the polygon's flattening
+  EXPECT_NEAR(nav::footprintWidth(nav::circleFootprint(0.2)), 0.4, 0.01);
+  EXPECT_EQ(nav::footprintWidth({{0.0, 0.0}, {1.0, 0.0}}), 0.0);
+  // both robots pass what their wheels' outer faces (and the padding) pass
+  EXPECT_NEAR(nav::footprintWidth(fromUrdf("benchmark")), 0.31, 1e-3);
+  EXPECT_NEAR(nav::footprintWidth(fromUrdf("alternative")), 0.31, 1e-3);
+}
+
 TEST(Footprint, ParsesCostmap2dStrings) {
   const nav::Footprint f =
       nav::parseFootprint("[[0.2, 0.1], [-0.2, 0.1], [-0.2, -0.1], [0.2, -0.1]]");
