@@ -4,19 +4,26 @@
 // controller stalls and measure what a change does to it (docs/nav.md quotes its figures).
 //
 //   nav_trials [--map FILE] [--robot benchmark|alternative] [--controller dwa|rpp]
-//              [--goals N] [--seed S] [--lag L] [--from X,Y,YAW --to X,Y,YAW] [--verbose]
+//              [--goals N] [--seed S] [--lag L] [--from X,Y,YAW --to X,Y,YAW]
+//              [--set NAME=VALUE ...] [--verbose]
 //
+// The parameters are move_base's, by their ROS names (docs/nav.md; --set
+// DWAPlannerROS/occdist_scale=0.01), the shipped config/nav.yaml's by default.
 // Goals: random free cells at least 0.5 m from any wall and 3 m from the robot, reachable in
 // the map, random headings, one after another from where the last ended, 300 s of sim time
 // each at most. --from/--to: that one goal from that pose at rest (a stall found, replayed).
 // Per goal: the outcome, the sim time, the recoveries, the longest stand (the robot below
 // 0.02 m/s while driving, not recovering, not turning to face the plan) and the supervisor's
 // events when anything went wrong. Exit 1 when a goal was not reached.
+#include <algorithm>
 #include <cmath>
+#include <memory>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
+#include <map>
 #include <string>
+#include <variant>
 
 #include "whereami/map/map_loader.hpp"
 #include "whereami/nav/nav_rig.hpp"
@@ -39,13 +46,14 @@ struct Options {
   bool verbose = false;
   bool replay = false;
   Pose2 from, to;
+  std::map<std::string, std::string> set;
 };
 
 [[noreturn]] void usage(const std::string& why) {
   std::fprintf(stderr,
                "nav_trials: %s\nusage: nav_trials [--map FILE] [--robot benchmark|alternative] "
                "[--controller dwa|rpp] [--goals N] [--seed S] [--lag L] "
-               "[--from X,Y,YAW --to X,Y,YAW] [--verbose]\n",
+               "[--from X,Y,YAW --to X,Y,YAW] [--set NAME=VALUE ...] [--verbose]\n",
                why.c_str());
   std::exit(2);
 }
@@ -76,7 +84,12 @@ Options parse(int argc, char** argv) {
     else if (a == "--lag") o.lag = std::atof(value().c_str());
     else if (a == "--from") o.from = parsePose(a, value()), from = true;
     else if (a == "--to") o.to = parsePose(a, value()), to = true;
-    else if (a == "--verbose") o.verbose = true;
+    else if (a == "--set") {
+      const std::string kv = value();
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos || eq == 0) usage("--set wants NAME=VALUE, not '" + kv + "'");
+      o.set[kv.substr(0, eq)] = kv.substr(eq + 1);
+    } else if (a == "--verbose") o.verbose = true;
     else usage("unknown argument " + a);
   }
   if (o.robot != "benchmark" && o.robot != "alternative") usage("--robot: benchmark|alternative");
@@ -108,9 +121,38 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "nav_trials: %s\n", e.what());
     return 2;
   }
-  rp.controller = o.controller;
+  rp.nav.controller = o.controller;
+  {
+    auto table = nav::paramTable(&rp.nav);
+    for (const auto& [name, text] : o.set) {
+      auto it = std::find_if(table.begin(), table.end(),
+                             [&](const nav::ParamRef& r) { return r.name == name; });
+      if (it == table.end()) usage("--set: move_base has no parameter '" + name + "'");
+      char* end = nullptr;
+      if (auto* d = std::get_if<double*>(&it->field)) {
+        **d = std::strtod(text.c_str(), &end);
+      } else if (auto* i = std::get_if<int*>(&it->field)) {
+        **i = static_cast<int>(std::strtol(text.c_str(), &end, 10));
+      } else if (auto* b = std::get_if<bool*>(&it->field)) {
+        if (text != "true" && text != "false") usage("--set " + name + ": true or false");
+        **b = text == "true";
+      } else {
+        *std::get<std::string*>(it->field) = text;
+      }
+      if (end && (end == text.c_str() || *end != '\0')) {
+        usage("--set " + name + ": '" + text + "' is not a number");
+      }
+    }
+  }
   rp.lag = o.lag;
-  nav::NavRig rig(map, rp);
+  std::unique_ptr<nav::NavRig> made;
+  try {
+    made = std::make_unique<nav::NavRig>(map, rp);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "nav_trials: %s\n", e.what());
+    return 2;
+  }
+  nav::NavRig& rig = *made;
   std::mt19937 rng(o.seed);
   try {
     if (o.replay) {

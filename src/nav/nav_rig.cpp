@@ -19,12 +19,6 @@ constexpr double kStandSpeed = 0.02;  ///< m/s
 constexpr double kStandTurn = 1.0;    ///< rad
 constexpr double kNearGoal = 0.1;     ///< m
 
-AStarParams plannerParams(const Footprint& fp, double resolution) {
-  AStarParams p;
-  p.inflation_radius = planningInflationRadius(fp, resolution, InflationParams{}.inflation_radius);
-  return p;
-}
-
 }  // namespace
 
 Footprint footprintFromUrdfFile(const std::string& path, double padding) {
@@ -36,7 +30,7 @@ Footprint footprintFromUrdfFile(const std::string& path, double padding) {
 }
 
 NavRig::NavRig(const map::OccupancyGrid& map, const NavRigParams& params)
-    : params_(params), map_(map), astar_(plannerParams(params.footprint, map.resolution())) {
+    : params_(params), map_(map) {
   if (params_.footprint.size() < 3) throw std::invalid_argument("the footprint needs 3 points");
   for (const auto& q : params_.footprint) {
     if (!std::isfinite(q.x) || !std::isfinite(q.y)) {
@@ -46,37 +40,49 @@ NavRig::NavRig(const map::OccupancyGrid& map, const NavRigParams& params)
   if (!(params_.lag >= 0.0 && params_.lag < 1.0)) {
     throw std::invalid_argument("lag must be in [0, 1)");
   }
-  if (!(params_.cycle > 0.0)) throw std::invalid_argument("cycle must be > 0");
+  NavNodeParams& nav = params_.nav;
+  if (nav.planner != "astar") {
+    throw std::invalid_argument("planner must be astar here, not '" + nav.planner + "'");
+  }
+  if (nav.controller != "dwa" && nav.controller != "rpp") {
+    throw std::invalid_argument("controller must be dwa or rpp, not '" + nav.controller + "'");
+  }
   const Footprint& fp = params_.footprint;
   const double res = map.resolution(), ox = map.origin().x, oy = map.origin().y;
-  // As nav_node: the local costmap inflated as configured (Table 3: 0.3 m), the global one
-  // to where the robot could turn on the spot when that is more.
-  const InflationParams local_inf{};
-  const InflationParams global_inf{astar_.params().inflation_radius,
-                                   local_inf.cost_scaling_factor};
+  // As nav_node: the global costmap inflated to where the robot could turn on the spot when
+  // that is more than configured, and A* told.
+  auto& inflation = nav.global_costmap.inflation.inflation_radius;
+  inflation = std::max(inflation, planningInflationRadius(fp, res, inflation));
+  shareSettings(&nav);
+  validate(nav);
+  cycle_ = 1.0 / nav.supervisor.controller_frequency;
+  astar_ = std::make_unique<AStarPlanner>(nav.astar);
+  const InflationParams& global_inf = nav.global_costmap.inflation;
   global_ = std::make_unique<LayeredCostmap>(Costmap(map.width(), map.height(), res, ox, oy),
                                              global_inf, fp, false);
   global_->addLayer(std::make_unique<StaticLayer>(map, true));
-  global_->addLayer(std::make_unique<BumperLayer>(BumperParams{}));
+  global_->addLayer(std::make_unique<BumperLayer>(nav.global_costmap.bumper));
+  // The local costmap: the walls the laser would mark (the map's, in the odometry frame,
+  // which here is the map's), beyond them free.
+  const CostmapNodeParams& lc = nav.local_costmap;
   local_ = std::make_unique<LayeredCostmap>(
-      Costmap(static_cast<int>(std::lround(5.0 / res)), static_cast<int>(std::lround(5.0 / res)),
-              res, 0.0, 0.0),
-      local_inf, fp, true);
+      Costmap(std::max(1, static_cast<int>(std::lround(lc.width / lc.resolution))),
+              std::max(1, static_cast<int>(std::lround(lc.height / lc.resolution))),
+              lc.resolution, 0.0, 0.0),
+      lc.inflation, fp, true);
   local_->addLayer(std::make_unique<StaticLayer>(map, false));
-  local_->addLayer(std::make_unique<BumperLayer>(BumperParams{}));
+  local_->addLayer(std::make_unique<BumperLayer>(lc.bumper));
   static_map_ = Costmap(map.width(), map.height(), res, ox, oy);
   StaticLayer(map, true).updateCosts(static_map_, 0.0);
   inflate(static_map_, inscribedRadius(fp), global_inf);
   global_->update(0.0);
-  if (params_.controller == "dwa") {
-    controller_ = std::make_unique<DwaController>(DwaParams{});
-  } else if (params_.controller == "rpp") {
-    controller_ = std::make_unique<RppController>(RppParams{});
+  if (nav.controller == "dwa") {
+    controller_ = std::make_unique<DwaController>(nav.dwa);
   } else {
-    throw std::invalid_argument("controller must be dwa or rpp, not '" + params_.controller + "'");
+    controller_ = std::make_unique<RppController>(nav.rpp);
   }
-  sup_ = std::make_unique<Supervisor>(SupervisorParams{}, &astar_, controller_.get(), global_.get(),
-                                      local_.get(), &static_map_, false);
+  sup_ = std::make_unique<Supervisor>(nav.supervisor, astar_.get(), controller_.get(),
+                                      global_.get(), local_.get(), &static_map_, false);
 }
 
 NavRig::~NavRig() = default;
@@ -94,7 +100,7 @@ GoalRun NavRig::drive(const geometry::Pose2& goal, double time_limit,
     r.reason = "refused: " + why;
     return r;
   }
-  const double t0 = t_, dt = params_.cycle, lag = params_.lag;
+  const double t0 = t_, dt = cycle_, lag = params_.lag;
   double stand_from = -1.0, stand_yaw = 0.0, stand_turn = 0.0;
   auto note = [&](const std::string& e) {
     char when[32];
@@ -176,7 +182,7 @@ geometry::Pose2 NavRig::randomGoal(std::mt19937* rng, double clearance, double m
   for (int tries = 0; tries < 1000; ++tries) {
     const geometry::Pose2 g = randomFreePose(rng, clearance);
     if (std::hypot(g.x - robot_.x, g.y - robot_.y) < min_distance) continue;
-    if (astar_.plan(static_map_, params_.footprint, robot_, g).ok) return g;
+    if (astar_->plan(static_map_, params_.footprint, robot_, g).ok) return g;
   }
   throw std::runtime_error("no reachable goal found in 1000 tries");
 }

@@ -16,15 +16,19 @@
 #include "whereami/nav/astar.hpp"
 #include "whereami/nav/controller.hpp"
 #include "whereami/nav/layers.hpp"
+#include "whereami/nav/nav_params.hpp"
 #include "whereami/nav/supervisor.hpp"
 
 namespace whereami::nav {
 
 struct NavRigParams {
-  Footprint footprint;             ///< the base's outline, padding included
-  std::string controller = "dwa";  ///< dwa | rpp, with their default parameters
-  double lag = 0.3;    ///< each cycle the speed moves 1 - lag of the way to the command
-  double cycle = 0.1;  ///< s, the control period (controller_frequency 10 Hz)
+  Footprint footprint;  ///< the base's outline, padding included
+  /// move_base's parameters (nav_params.hpp's table, the shipped config/nav.yaml's defaults):
+  /// the controller, its and the supervisor's settings, both costmaps' inflation and the local
+  /// one's size, controller_frequency for the cycle. The planner must be astar (OMPL's time
+  /// budget would make runs differ).
+  NavNodeParams nav = defaultNavParams();
+  double lag = 0.3;  ///< each cycle the speed moves 1 - lag of the way to the command
 };
 
 /// A robot's footprint as move_base makes it with `footprint: ""`: the outline of the URDF's
@@ -45,7 +49,7 @@ struct GoalRun {
 
 class NavRig {
  public:
-  /// Throws std::invalid_argument on a bad footprint, controller or lag.
+  /// Throws std::invalid_argument on a bad footprint, parameter (named) or lag.
   NavRig(const map::OccupancyGrid& map, const NavRigParams& params);
   ~NavRig();
 
@@ -76,14 +80,14 @@ class NavRig {
   const map::OccupancyGrid& map_;
   std::unique_ptr<LayeredCostmap> global_, local_;
   Costmap static_map_;
-  AStarPlanner astar_;
+  std::unique_ptr<AStarPlanner> astar_;
   std::unique_ptr<LocalController> controller_;
   std::unique_ptr<Supervisor> sup_;
   std::vector<int> goal_cells_;  ///< randomGoal's candidates
   double goal_clearance_ = -1.0;
   geometry::Pose2 robot_;
   Twist2 vel_;
-  double t_ = 0.0;
+  double t_ = 0.0, cycle_ = 0.1;
 };
 
 }  // namespace whereami::nav

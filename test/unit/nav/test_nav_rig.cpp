@@ -89,7 +89,13 @@ INSTANTIATE_TEST_SUITE_P(BothRobots, NavRigOffice, ::testing::Values(false, true
 
 TEST(NavRig, RefusesABadSetUp) {
   nav::NavRigParams p = rigFor(false);
-  p.controller = "teb";
+  p.nav.controller = "teb";
+  EXPECT_THROW(nav::NavRig(office(), p), std::invalid_argument);
+  p = rigFor(false);
+  p.nav.planner = "ompl";
+  EXPECT_THROW(nav::NavRig(office(), p), std::invalid_argument);
+  p = rigFor(false);
+  p.nav.dwa.sim_time = -1.0;
   EXPECT_THROW(nav::NavRig(office(), p), std::invalid_argument);
   p = rigFor(false);
   p.lag = 1.0;
