@@ -154,12 +154,6 @@ ControlResult DwaController::computeVelocity(const ControlInput& in) {
     path_dist_.resize(cells.size());
     for (std::size_t i = 0; i < cells.size(); ++i) path_dist_[i] = cells[i] * res;
   }
-  // To the local goal the plan's way: every plan cell seeds the search with what is left of
-  // the plan from it, so a cell's distance is the way to the plan and then along it. Seeded
-  // at the local goal alone (base_local_planner's goal map) a way round something that the
-  // plan does not take, or a corner cut tighter than the plan's, scored as progress, and
-  // the robot could stand at a corridor's corner or a door turning back and forth, each
-  // rollout along the plan scoring no better than standing.
   // Where the robot cannot pass: less than half its width from a lethal cell (centre to
   // centre). Cells below kInscribed can be nearer than that when the base's origin is not
   // its middle (the alternative robot's is 0.11 m from its rear): a 0.15 m gap where two of
@@ -172,6 +166,12 @@ ControlResult DwaController::computeVelocity(const ControlInput& in) {
     narrow_.resize(clear.size());
     for (std::size_t i = 0; i < clear.size(); ++i) narrow_[i] = clear[i] < half;
   }
+  // To the local goal the plan's way: every plan cell seeds the search with what is left of
+  // the plan from it, so a cell's distance is the way to the plan and then along it. Seeded
+  // at the local goal alone (base_local_planner's goal map) a way round something that the
+  // plan does not take, or a corner cut tighter than the plan's, scored as progress, and
+  // the robot could stand at a corridor's corner or a door turning back and forth, each
+  // rollout along the plan scoring no better than standing.
   seeds_.clear();
   for (std::size_t k = 0; k < path_cells.size(); ++k) {
     seeds_.push_back({path_cells[k], static_cast<float>(path_along.back() - path_along[k])});
