@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "whereami/map/distance_transform.hpp"
+#include "whereami/nav/planner.hpp"
 
 namespace whereami::nav {
 namespace {
@@ -154,17 +155,18 @@ ControlResult DwaController::computeVelocity(const ControlInput& in) {
     path_dist_.resize(cells.size());
     for (std::size_t i = 0; i < cells.size(); ++i) path_dist_[i] = cells[i] * res;
   }
-  // Where the robot cannot pass: less than half its width from a lethal cell (centre to
-  // centre). Cells below kInscribed can be nearer than that when the base's origin is not
-  // its middle (the alternative robot's is 0.11 m from its rear): a 0.15 m gap where two of
-  // the office's walls meet let the search through into the next room.
+  // Where the robot cannot pass: nearer an obstacle than half its width, read from the
+  // inflated cost as A* reads its narrow cells (clearanceCost). Cells below kInscribed can be
+  // that near when the base's origin is not its middle (the alternative robot's is 0.11 m from
+  // its rear): a 0.15 m gap where two of the office's walls meet let the search through into
+  // the next room.
   {
-    lethal_.resize(cm.cells().size());
-    for (std::size_t i = 0; i < lethal_.size(); ++i) lethal_[i] = cm.cells()[i] >= kLethal;
-    const std::vector<float>& clear = clearance_.compute(cm.width(), cm.height(), lethal_);
-    const float half = static_cast<float>(0.5 * footprintWidth(in.footprint) / cm.resolution());
-    narrow_.resize(clear.size());
-    for (std::size_t i = 0; i < clear.size(); ++i) narrow_[i] = clear[i] < half;
+    const std::uint8_t from =
+        clearanceCost(0.5 * footprintWidth(in.footprint), inscribedRadius(in.footprint),
+                      params_.inflation_radius, params_.cost_scaling_factor);
+    const auto& cells = cm.cells();
+    narrow_.resize(cells.size());
+    for (std::size_t i = 0; i < cells.size(); ++i) narrow_[i] = cells[i] >= from;
   }
   // To the local goal the plan's way: every plan cell seeds the search with what is left of
   // the plan from it, so a cell's distance is the way to the plan and then along it. Seeded

@@ -33,6 +33,8 @@ void shareSettings(NavNodeParams* p) {
   p->ompl.seed = static_cast<std::uint32_t>(std::max(0, p->ompl_seed));
   p->rpp.limits = p->dwa.limits;
   p->rpp.inflation_cost_scaling_factor = p->local_costmap.inflation.cost_scaling_factor;
+  p->dwa.inflation_radius = p->local_costmap.inflation.inflation_radius;
+  p->dwa.cost_scaling_factor = p->local_costmap.inflation.cost_scaling_factor;
 }
 
 namespace {

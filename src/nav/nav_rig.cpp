@@ -7,9 +7,11 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "whereami/map/cells.hpp"
 #include "whereami/map/distance_transform.hpp"
 #include "whereami/nav/dwa.hpp"
 #include "whereami/nav/rpp.hpp"
+#include "whereami/sim/diff_drive.hpp"
 #include "whereami/sim/robot_model.hpp"
 
 namespace whereami::nav {
@@ -123,9 +125,7 @@ GoalRun NavRig::drive(const geometry::Pose2& goal, double time_limit,
     const Twist2 cmd = out.driving ? out.cmd : Twist2{};
     vel_.v = lag * vel_.v + (1.0 - lag) * cmd.v;
     vel_.w = lag * vel_.w + (1.0 - lag) * cmd.w;
-    robot_.x += vel_.v * dt * std::cos(robot_.yaw + 0.5 * vel_.w * dt);
-    robot_.y += vel_.v * dt * std::sin(robot_.yaw + 0.5 * vel_.w * dt);
-    robot_.yaw = geometry::normalizeAngle(robot_.yaw + vel_.w * dt);
+    robot_ = sim::integrateMidpoint(robot_, vel_.v * dt, vel_.w * dt);
     t_ += dt;
     const bool near = std::hypot(robot_.x - goal.x, robot_.y - goal.y) < kNearGoal;
     if (std::fabs(vel_.v) < kStandSpeed && !near && sup_->recovery().empty()) {
@@ -157,8 +157,8 @@ GoalRun NavRig::drive(const geometry::Pose2& goal, double time_limit,
 
 geometry::Pose2 NavRig::randomFreePose(std::mt19937* rng, double clearance) {
   if (clearance != goal_clearance_) {
-    std::vector<std::uint8_t> blocked(map_.data().size());
-    for (std::size_t i = 0; i < blocked.size(); ++i) blocked[i] = map_.data()[i] != 0;
+    std::vector<std::uint8_t> blocked = map::cellMask(map_, map::CellClass::kFree);
+    for (auto& b : blocked) b = !b;  // occupied or unknown
     map::DistanceTransform dt;
     const std::vector<float>& clear = dt.compute(map_.width(), map_.height(), blocked);
     goal_cells_.clear();
@@ -172,10 +172,11 @@ geometry::Pose2 NavRig::randomFreePose(std::mt19937* rng, double clearance) {
   if (goal_cells_.empty()) throw std::runtime_error("no free cell that clear of the walls");
   std::uniform_int_distribution<std::size_t> pick(0, goal_cells_.size() - 1);
   std::uniform_real_distribution<double> yaw(-M_PI, M_PI);
-  const double res = map_.resolution();
   const int c = goal_cells_[pick(*rng)];
-  return {map_.origin().x + (c % map_.width() + 0.5) * res,
-          map_.origin().y + (c / map_.width() + 0.5) * res, yaw(*rng)};
+  geometry::Pose2 p;
+  map_.cellCentre(c % map_.width(), c / map_.width(), &p.x, &p.y);
+  p.yaw = yaw(*rng);
+  return p;
 }
 
 geometry::Pose2 NavRig::randomGoal(std::mt19937* rng, double clearance, double min_distance) {

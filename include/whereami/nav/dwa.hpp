@@ -46,6 +46,10 @@ struct DwaParams {
   double twirling_scale = 0.0;
   double rotate_to_heading_angle = 0.8;  ///< rad, turn on the spot first beyond this
   double lookahead = 0.6;                ///< m along the plan for the heading check
+  /// The local costmap's inflation, to tell a cell's clearance from its cost (clearanceCost):
+  /// not parameters of their own, shareSettings copies them (as A*'s).
+  double inflation_radius = 0.3;      ///< m
+  double cost_scaling_factor = 10.0;  ///< 1/m
 };
 void validate(const DwaParams& params);
 
@@ -71,8 +75,7 @@ class DwaController : public LocalController {
   DwaParams params_;
   std::vector<float> path_dist_, goal_dist_;
   std::vector<Seed> seeds_;                ///< the goal distances' seeds, kept between cycles
-  std::vector<std::uint8_t> lethal_, narrow_, seeded_;  ///< per cell, kept between cycles
-  map::DistanceTransform clearance_;       ///< to the lethal cells, kept between cycles
+  std::vector<std::uint8_t> narrow_, seeded_;  ///< per cell, kept between cycles
   std::vector<std::uint8_t> on_path_;      ///< the plan's cells, kept between cycles
   map::DistanceTransform path_transform_;  ///< the distance to them, kept between cycles
   struct Reached {

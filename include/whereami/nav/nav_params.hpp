@@ -62,8 +62,8 @@ NavNodeParams defaultNavParams();
 
 /// Copy what several parts share from where the table reads it: the velocity limits (top
 /// level) into the supervisor and RPP, GlobalPlanner/default_tolerance and allow_unknown into
-/// the supervisor's goal check and OMPL, the costmaps' inflation into A*'s clearance rule and
-/// RPP's proximity rule.
+/// the supervisor's goal check and OMPL, the costmaps' inflation into A*'s clearance rule,
+/// RPP's proximity rule and the DWA's narrow cells.
 void shareSettings(NavNodeParams* params);
 
 /// Throws std::invalid_argument naming the offending parameter.
